@@ -1,0 +1,95 @@
+"""The interface every backend implements (the template, like scipy's ``OdeSolver``).
+
+A backend subclasses :class:`Simulator` and provides ``modes`` and ``_simulate``; the base class
+turns user arguments into a validated :class:`RunSettings`, plans the shared rigid motion, and
+hands back the one result type (:mod:`flexchaos.results`). Backends import only their own engine.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from dataclasses import asdict, dataclass
+from typing import ClassVar
+
+import numpy as np
+import xarray as xr
+
+from ..errors import FlexchaosError
+from ..models.schema import CircleTrajectory, RobotModel
+
+
+@dataclass(frozen=True)
+class RunSettings:
+    t_end: float
+    dt: float
+    method: str
+    radius: float | None
+    omega: float | None
+
+    @property
+    def n_steps(self) -> int:
+        return int(round(self.t_end / self.dt))
+
+    @property
+    def time(self) -> np.ndarray:
+        return np.arange(self.n_steps + 1) * self.dt
+
+    def as_dict(self):
+        return asdict(self)
+
+
+class Simulator(ABC):
+    """One backend built on one model.
+
+    Subclasses set ``name``, ``engines`` (package names recorded in provenance) and
+    ``methods`` (integrators accepted by ``simulate``; the first is the default)."""
+
+    name: ClassVar[str]
+    engines: ClassVar[tuple[str, ...]] = ()
+    methods: ClassVar[tuple[str, ...]] = ("default",)
+
+    def __init__(self, model: RobotModel, **options):
+        self.model = model
+        self.options = options
+
+    # ------------------------------------------------------------------ the interface
+    @abstractmethod
+    def modes(self, pose=None, n: int = 6) -> xr.Dataset:
+        """Natural frequencies [Hz] with the motors locked at ``pose`` (None/"test" = test pose,
+        a list = DH angles θ, a dict = motor angles in degrees)."""
+
+    def simulate(self, *, radius: float | None = None, omega: float | None = None,
+                 t_end: float | None = None, dt: float | None = None, method: str | None = None,
+                 progress: bool = False) -> xr.Dataset:
+        """Wrist elastic response along the model's trajectory (a ``response`` Dataset)."""
+        return self._simulate(self.run_settings(radius=radius, omega=omega, t_end=t_end, dt=dt,
+                                                method=method), progress=progress)
+
+    @abstractmethod
+    def _simulate(self, settings: RunSettings, progress: bool) -> xr.Dataset:
+        ...
+
+    # ------------------------------------------------------------------ shared helpers
+    def run_settings(self, *, radius=None, omega=None, t_end=None, dt=None, method=None) -> RunSettings:
+        m = self.model
+        traj = m.trajectory
+        if traj is None:
+            raise FlexchaosError(f"model {m.name!r} defines no trajectory to simulate")
+        if (radius is not None) and not isinstance(traj, CircleTrajectory):
+            raise FlexchaosError("--radius applies only to circle trajectories")
+        t_end = traj.t_end if t_end is None else float(t_end)
+        dt = m.solver.dt if dt is None else float(dt)
+        method = method or (m.solver.method if m.solver.method in self.methods else self.methods[0])
+        for label, v in (("t_end", t_end), ("dt", dt)) + ((("radius", radius),) if radius is not None else ()) + \
+                ((("omega", omega),) if omega is not None else ()):
+            if not (math.isfinite(v) and v > 0):
+                raise FlexchaosError(f"{label} must be a positive number, got {v}")
+        if dt > t_end:
+            raise FlexchaosError(f"dt = {dt} s is longer than t_end = {t_end} s")
+        if method not in self.methods:
+            raise FlexchaosError(f"backend {self.name!r} has no method {method!r} (choose from {', '.join(self.methods)})")
+        return RunSettings(t_end, dt, method, radius, omega)
+
+    def __repr__(self):
+        return f"<{type(self).__name__} model={self.model.name!r} options={self.options}>"

@@ -1,0 +1,191 @@
+"""Mesh and generalized coordinates of the KED model (Eqs. 19-22).
+
+Every member is cut into elements at its meshing-hint stations and at the stations where joints
+attach. Each *member node* (member, station) carries four global coordinates
+[U_x, U_y, θ, κ]: plane translation, rotation (the slope w') and curvature (w''). Coordinates are
+shared or fixed by the joints:
+
+* translation: shared by the points of a pin or rigid joint; fixed by a ground pin or motor;
+* rotation: shared across a rigid joint; fixed at a motor clamp (motors locked/prescribed);
+* curvature: continuous inside a member; at a member end it is zero (moment-free) at pins and
+  free ends, and a coordinate of its own at rigid joints and motor clamps (the moment there is
+  not zero and, with unequal sections, not continuous). ``share_collinear_curvature=True`` shares
+  it across collinear rigid joints instead, which reproduces the paper's count of 42.
+
+The connectivity ("coordinate harmony") matrices B_i of Eq. (22) are the integer maps
+``element_dofs`` from the 8 element coordinates to the free coordinates (−1 = fixed)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ...models.linkage import Linkage
+from ...models.schema import RobotModel, parse_point
+from .element import element_matrices
+
+
+@dataclass
+class Mesh:
+    model: RobotModel
+    n_dof: int                                # free generalized coordinates
+    node_members: list                        # member name of each member node
+    node_station: np.ndarray                  # station s in [0, 1] of each member node
+    node_dofs: np.ndarray                     # (n_nodes, 4) free index or -1
+    elem_nodes: np.ndarray                    # (n_el, 2) member node ids
+    elem_member: list                         # member name per element
+    elem_length: np.ndarray
+    mbar: np.ndarray                          # (n_el, 8, 8) local consistent mass
+    kbar: np.ndarray                          # (n_el, 8, 8) local stiffness
+    lumped_nodes: np.ndarray                  # member node ids carrying a hinge mass
+    lumped_mass: np.ndarray
+    dof_labels: list = field(default_factory=list)
+
+    @property
+    def element_dofs(self) -> np.ndarray:
+        return np.concatenate([self.node_dofs[self.elem_nodes[:, 0]], self.node_dofs[self.elem_nodes[:, 1]]], axis=1)
+
+    def node_of(self, ref: str) -> int:
+        member, s = parse_point(ref)
+        for i, (m, st) in enumerate(zip(self.node_members, self.node_station)):
+            if m == member and abs(st - s) < 1e-12:
+                return i
+        raise KeyError(ref)
+
+    @property
+    def n_elements(self) -> int:
+        return len(self.elem_member)
+
+
+def build_mesh(model: RobotModel, refine: int = 1, moment_free_ends: bool = True,
+               share_collinear_curvature: bool = False) -> Mesh:
+    joints = model.linkage.joints
+    stations: dict[str, set] = {}
+    for m in model.members:
+        n = m.elements * refine
+        stations[m.name] = {k / n for k in range(n + 1)}
+    for j in joints:
+        for ref in (j.a, j.b):
+            if ref is not None:
+                member, s = parse_point(ref)
+                stations[member].add(s)
+    node_members, node_station, node_index = [], [], {}
+    elem_nodes, elem_member, elem_len, mbar, kbar = [], [], [], [], []
+    for m in model.members:
+        st = sorted(stations[m.name])
+        # merge stations closer than 1e-12 (a joint at a meshing station)
+        merged = [st[0]]
+        for s in st[1:]:
+            if s - merged[-1] > 1e-12:
+                merged.append(s)
+        ids = []
+        for s in merged:
+            node_index[(m.name, s)] = len(node_members)
+            ids.append(len(node_members))
+            node_members.append(m.name)
+            node_station.append(s)
+        rhoA, EA, EI = model.mass_per_length(m), model.axial_stiffness(m), model.bending_stiffness(m)
+        for a, b, sa, sb in zip(ids[:-1], ids[1:], merged[:-1], merged[1:]):
+            L = (sb - sa) * m.length
+            me, ke = element_matrices(L, rhoA, EA, EI)
+            elem_nodes.append((a, b))
+            elem_member.append(m.name)
+            elem_len.append(L)
+            mbar.append(me)
+            kbar.append(ke)
+
+    def nid(ref):
+        member, s = parse_point(ref)
+        for (mm, ss), i in node_index.items():
+            if mm == member and abs(ss - s) < 1e-12:
+                return i
+        raise KeyError(ref)
+
+    n_nodes = len(node_members)
+    parent = {}
+
+    def find(k):
+        parent.setdefault(k, k)
+        while parent[k] != k:
+            parent[k] = parent[parent[k]]
+            k = parent[k]
+        return k
+
+    def union(a, b):
+        ra, rb = find(a), find(b)
+        if ra != rb:
+            parent[rb] = ra
+
+    fixed = set()
+    clamped_ends = set()   # member nodes whose curvature is a coordinate (rigid joint / motor)
+    for j in joints:
+        a = nid(j.a)
+        if j.type == "pin":
+            union(("T", a), ("T", nid(j.b)))
+        elif j.type == "rigid":
+            b = nid(j.b)
+            union(("T", a), ("T", b))
+            union(("R", a), ("R", b))
+            clamped_ends.update((a, b))
+            if share_collinear_curvature and abs(((j.angle_deg + 180.0) % 360.0) - 180.0) < 1e-9:
+                union(("C", a), ("C", b))
+        elif j.type == "ground_pin":
+            fixed.add(("T", a))
+        elif j.type == "motor":
+            fixed.add(("T", a))
+            fixed.add(("R", a))
+            clamped_ends.add(a)
+    fixed_roots = {find(k) for k in fixed}
+    node_dofs = -np.ones((n_nodes, 4), dtype=np.int64)
+    index, labels = {}, []
+    for i in range(n_nodes):
+        end = node_station[i] in (0.0, 1.0)
+        keys = [("T", i), ("T", i), ("R", i), ("C", i)]
+        for c, key in enumerate(keys):
+            root = find(key)
+            if root in fixed_roots:
+                continue
+            if c == 3 and end and moment_free_ends and i not in clamped_ends:
+                continue
+            slot = (root, c if c < 2 else 2 + (c == 3))
+            if slot not in index:
+                index[slot] = len(index)
+                labels.append(f"{node_members[i]}@{node_station[i]:.4g}:{'xyrk'[c]}")
+            node_dofs[i, c] = index[slot]
+    lumped_nodes, lumped_mass = [], []
+    for j in joints:
+        mass = model.hinge_mass(j)
+        if mass > 0:
+            lumped_nodes.append(nid(j.a))
+            lumped_mass.append(mass)
+    return Mesh(model, len(index), node_members, np.array(node_station), node_dofs,
+                np.array(elem_nodes, dtype=np.int64), elem_member, np.array(elem_len),
+                np.array(mbar), np.array(kbar), np.array(lumped_nodes, dtype=np.int64),
+                np.array(lumped_mass, float), labels)
+
+
+def node_kinematics(mesh: Mesh, linkage: Linkage, motion):
+    """Rigid kinematics sampled on the motion's time grid.
+
+    Returns ``phi`` (N, n_el) element angles, ``phid`` (N, n_el) their rates, and ``acc``
+    (N, n_nodes, 4): the rigid accelerations of every member node's coordinates
+    [a_x, a_y, α, 0] (the Ü_r of Eq. 23)."""
+    N = motion.t.size
+    phi = np.zeros((N, mesh.n_elements))
+    phid = np.zeros((N, mesh.n_elements))
+    ang = {}
+    for m in mesh.model.members:
+        ang[m.name] = motion.member_angle(m.name)
+    for e, member in enumerate(mesh.elem_member):
+        phi[:, e], phid[:, e] = ang[member][0], ang[member][1]
+    acc = np.zeros((N, len(mesh.node_members), 4))
+    pos = np.zeros((N, len(mesh.node_members), 2))
+    for i, (member, s) in enumerate(zip(mesh.node_members, mesh.node_station)):
+        b = linkage.body_of[member]
+        r = linkage.layout[member].local(s)
+        p, _, a = motion.point_local(b, r)
+        pos[:, i] = p
+        acc[:, i, :2] = a
+        acc[:, i, 2] = ang[member][2]
+    return phi, phid, acc, pos

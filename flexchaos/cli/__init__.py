@@ -1,0 +1,63 @@
+"""The ``flexchaos`` command line: argparse subcommands, thin over the library.
+
+Each module listed in ``_COMMAND_MODULES`` has ``register(subparsers)``, adding its subcommands
+with ``set_defaults(func=handler)``; a handler takes the parsed args and returns an exit code.
+Any :class:`~flexchaos.errors.FlexchaosError` is printed as ``flexchaos: error: <message>`` and
+exits with status 2, without a traceback."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from ..errors import FlexchaosError
+
+_COMMAND_MODULES = (
+    "flexchaos.cli.model_cmds",     # modes, simulate, validate-model, calibrate, schema
+    "flexchaos.cli.analysis_cmds",  # lyapunov, zero-one
+    "flexchaos.cli.report_cmds",    # report
+)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="flexchaos",
+        description="Flexible-robot dynamics on three engines, with honest chaos indicators.")
+    parser.add_argument("--version", action="version", version=_version())
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for name in _COMMAND_MODULES:
+        try:
+            mod = importlib.import_module(name)
+        except ModuleNotFoundError as exc:
+            if exc.name == name:   # a command module not written yet
+                continue
+            raise
+        mod.register(sub)
+    return parser
+
+
+def _version() -> str:
+    from importlib import metadata
+    try:
+        return "flexchaos " + metadata.version("flexchaos")
+    except metadata.PackageNotFoundError:
+        return "flexchaos (source tree)"
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except FlexchaosError as exc:
+        print(f"flexchaos: error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except KeyboardInterrupt:
+        print("flexchaos: interrupted; finished results were kept", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

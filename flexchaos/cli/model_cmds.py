@@ -1,0 +1,157 @@
+"""Subcommands on models and single backends: modes, simulate, validate-model, calibrate, schema."""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+
+from ..errors import FlexchaosError
+
+MODEL_HELP = "model file or bundled name (default: controllable_robot)"
+
+
+def add_model_arg(p):
+    p.add_argument("model", nargs="?", default="controllable_robot", metavar="MODEL", help=MODEL_HELP)
+
+
+def add_backend_arg(p):
+    p.add_argument("--backend", default="fe", help="fe | exudyn | mujoco (default: fe)")
+    p.add_argument("--option", action="append", default=[], metavar="KEY=VALUE",
+                   help="backend option, e.g. refine=2 (repeatable)")
+
+
+def parse_options(items) -> dict:
+    out = {}
+    for item in items:
+        key, sep, val = item.partition("=")
+        if not sep or not key:
+            raise FlexchaosError(f"--option must be KEY=VALUE, got {item!r}")
+        try:
+            out[key] = json.loads(val)
+        except json.JSONDecodeError:
+            out[key] = val
+    return out
+
+
+def make_simulator(args, verbose=True):
+    from ..backends import create
+    opts = parse_options(args.option)
+    try:
+        return create(args.backend, args.model, **opts)
+    except TypeError as exc:
+        raise FlexchaosError(f"backend {args.backend!r}: bad option ({exc})") from None
+
+
+def parse_pose(text):
+    if text in (None, "test"):
+        return None
+    try:
+        val = json.loads(text)
+    except json.JSONDecodeError:
+        raise FlexchaosError(f"--pose must be 'test', a JSON list of joint angles [rad] or a JSON object "
+                             f"of motor angles [deg], got {text!r}") from None
+    return val
+
+
+def cmd_modes(args):
+    sim = make_simulator(args)
+    ds = sim.modes(parse_pose(args.pose), n=args.n)
+    f = [float(v) for v in ds.frequency_hz.values]
+    if args.json:
+        print(json.dumps({"backend": sim.name, "model": sim.model.name, "pose": json.loads(ds.attrs["pose"]),
+                          "frequencies_hz": f}))
+    else:
+        print(f"{sim.model.name} on {sim.name}, pose {args.pose}:")
+        for i, v in enumerate(f, 1):
+            z = float(ds.damping_ratio.values[i - 1]) if "damping_ratio" in ds else float("nan")
+            print(f"  mode {i}: {v:10.4f} Hz   damping ratio {z:.4f}")
+    return 0
+
+
+def cmd_simulate(args):
+    from ..results import save
+    sim = make_simulator(args)
+    t0 = time.perf_counter()
+    ds = sim.simulate(radius=args.radius, omega=args.omega, t_end=args.t_end, dt=args.dt,
+                      method=args.method, progress=not args.quiet)
+    wall = time.perf_counter() - t0
+    ds.attrs["wall_s"] = wall
+    save(ds, args.out)
+    if not args.quiet:
+        rms = {v: float((ds[v] ** 2).mean() ** 0.5) for v in ("x", "y", "rz")}
+        print(f"{sim.name}: {ds.sizes['time']} samples, {wall:.2f} s wall; RMS x = {rms['x']:.4g} m, "
+              f"y = {rms['y']:.4g} m, rz = {rms['rz']:.4g} rad -> {args.out}")
+    return 0
+
+
+def cmd_validate(args):
+    from ..models import load_model
+    from ..models.linkage import Linkage
+    from ..models.motion import pose_motion
+    m = load_model(args.model)
+    lk = Linkage(m)
+    pose_motion(m, None, lk)     # the test pose must assemble
+    n_el = sum(x.elements for x in m.members)
+    print(f"{args.model}: valid model {m.name!r} (hash {m.hash}): {len(m.members)} members, {n_el} elements "
+          f"(hint), {len(m.linkage.joints)} joints, {lk.n_bodies} bodies, motors {', '.join(lk.motor_names)}")
+    return 0
+
+
+def cmd_calibrate(args):
+    from ..validation.calibration import calibrate, write_calibration
+    cal = calibrate(args.model, target_hz=args.target, backend=args.backend)
+    print(f"stiffness_factor = {cal.stiffness_factor:.10g} gives f1 = {cal.result_hz:.6f} Hz at the test pose "
+          f"on {cal.backend} (target {cal.target_hz} Hz, {cal.evaluations} evaluations)")
+    if args.write:
+        path = write_calibration(args.model, cal)
+        print(f"written to {path}")
+    return 0
+
+
+def cmd_schema(args):
+    from ..models import json_schema
+    text = json.dumps(json_schema(), indent=2)
+    if args.out:
+        with open(args.out, "w") as fh:
+            fh.write(text + "\n")
+    else:
+        sys.stdout.write(text + "\n")
+    return 0
+
+
+def register(sub):
+    p = sub.add_parser("modes", help="natural frequencies at a frozen pose (motors locked)")
+    add_model_arg(p)
+    add_backend_arg(p)
+    p.add_argument("--pose", default="test", help="'test' (default), JSON joint angles [rad] or JSON motor angles [deg]")
+    p.add_argument("--n", type=int, default=6, help="number of modes (default 6)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_modes)
+
+    p = sub.add_parser("simulate", help="wrist elastic response along the trajectory -> NetCDF")
+    add_model_arg(p)
+    add_backend_arg(p)
+    p.add_argument("--radius", type=float, help="circle radius R [m] (default: the model's)")
+    p.add_argument("--omega", type=float, help="trajectory angular velocity [rad/s] (default: the model's)")
+    p.add_argument("--t-end", type=float, help="simulated time [s] (default: the model's)")
+    p.add_argument("--dt", type=float, help="time step [s] (default: the model's, 0.01 for the paper)")
+    p.add_argument("--method", help="integrator (fe: newmark | rk4)")
+    p.add_argument("--out", required=True, help="output NetCDF file")
+    p.add_argument("--quiet", action="store_true", help="no progress or summary output")
+    p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("validate-model", help="check a model file (exit 0 with a summary, or 2 with the problem)")
+    p.add_argument("model", metavar="MODEL", help=MODEL_HELP)
+    p.set_defaults(func=cmd_validate)
+
+    p = sub.add_parser("calibrate", help="re-fit the section stiffness factor to the test-pose frequency")
+    add_model_arg(p)
+    p.add_argument("--backend", default="fe")
+    p.add_argument("--target", type=float, help="target f1 [Hz] (default: test_pose.computed_hz)")
+    p.add_argument("--write", action="store_true", help="write the fitted factor into the model file")
+    p.set_defaults(func=cmd_calibrate)
+
+    p = sub.add_parser("schema", help="print the JSON Schema of the model format (for editors)")
+    p.add_argument("--out", help="write to this file instead of stdout")
+    p.set_defaults(func=cmd_schema)

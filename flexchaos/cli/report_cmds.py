@@ -1,0 +1,25 @@
+"""``flexchaos report``: the main job."""
+
+from __future__ import annotations
+
+from .model_cmds import add_model_arg
+
+
+def cmd_report(args):
+    from ..validation.report import run_report
+    backends = [b.strip() for b in args.backends.split(",") if b.strip()]
+    summary = run_report(args.model, backends=backends, preset=args.preset, out=args.out)
+    failed = [c for c in summary["checks"] if not c["passed"]]
+    print(f"report: {args.out}/report.md ({len(summary['backends'])} backends, "
+          f"{len(summary['checks']) - len(failed)}/{len(summary['checks'])} checks passed, "
+          f"{summary['wall_s']:.1f} s)")
+    return 0
+
+
+def register(sub):
+    p = sub.add_parser("report", help="run the backends on a model and write the validation report")
+    add_model_arg(p)
+    p.add_argument("--backends", default="fe,exudyn,mujoco", help="comma-separated (default: all; missing ones are skipped)")
+    p.add_argument("--preset", default="quick", help="quick | paper")
+    p.add_argument("--out", default="out/report", help="output folder (default out/report)")
+    p.set_defaults(func=cmd_report)

@@ -1,0 +1,160 @@
+"""The one result type every backend returns: an :class:`xarray.Dataset`.
+
+Two kinds, told apart by ``attrs["kind"]``:
+
+``response`` (from ``Simulator.simulate``)
+    dim ``time`` [s]; wrist-tip elastic motion relative to the rigid motion, in the plane of the
+    mechanism: ``x``, ``y`` [m] (plane axes; for the paper's robot x = global X, y = global Z)
+    and ``rz`` [rad] (rotation about the plane normal, counter-clockwise from x to y); their
+    rates ``vx, vy, vrz`` and accelerations ``ax, ay, arz``; the rigid wrist path ``rigid_x``,
+    ``rigid_y`` [m]. Backends may add more variables (e.g. ``q`` with dims ``time, dof``).
+
+``modes`` (from ``Simulator.modes``)
+    dim ``mode``; ``frequency_hz`` and, when available, ``damping_ratio``.
+
+Both carry provenance in attrs: ``backend``, ``model_name``, ``model_hash``, ``versions`` and
+``settings`` (JSON strings), ``flexchaos_version``. Files are NetCDF (h5netcdf engine) written
+atomically (temporary file + rename) so an interrupted write never leaves a file that reads as
+data.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from importlib import metadata
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+import xarray as xr
+
+from .errors import FlexchaosError, SimulationError
+
+RESPONSE_CHANNELS = ("x", "y", "rz")
+RESPONSE_VARS = ("x", "y", "rz", "vx", "vy", "vrz", "ax", "ay", "arz", "rigid_x", "rigid_y")
+UNITS = {
+    "x": "m", "y": "m", "rz": "rad",
+    "vx": "m/s", "vy": "m/s", "vrz": "rad/s",
+    "ax": "m/s^2", "ay": "m/s^2", "arz": "rad/s^2",
+    "rigid_x": "m", "rigid_y": "m",
+}
+LONG_NAMES = {
+    "x": "wrist elastic displacement, plane x", "y": "wrist elastic displacement, plane y",
+    "rz": "wrist elastic rotation about the plane normal",
+    "vx": "wrist elastic velocity, plane x", "vy": "wrist elastic velocity, plane y",
+    "vrz": "wrist elastic angular velocity", "ax": "wrist elastic acceleration, plane x",
+    "ay": "wrist elastic acceleration, plane y", "arz": "wrist elastic angular acceleration",
+    "rigid_x": "rigid wrist path, plane x", "rigid_y": "rigid wrist path, plane y",
+}
+
+
+def package_versions(*names: str) -> dict[str, str]:
+    """Installed versions of flexchaos, numpy, scipy, xarray and the given engine packages."""
+    out = {}
+    for n in ("flexchaos", "numpy", "scipy", "xarray", *names):
+        try:
+            out[n] = metadata.version(n)
+        except metadata.PackageNotFoundError:
+            out[n] = "not installed"
+    return out
+
+
+def _attrs(kind: str, backend: str, model, settings: Mapping[str, Any], engines=()) -> dict:
+    return {
+        "kind": kind,
+        "backend": backend,
+        "model_name": model.name,
+        "model_hash": model.hash,
+        "versions": json.dumps(package_versions(*engines), sort_keys=True),
+        "settings": json.dumps(_jsonable(settings), sort_keys=True),
+    }
+
+
+def _jsonable(obj):
+    if isinstance(obj, Mapping):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, (np.floating, np.integer)):
+        return obj.item()
+    return obj
+
+
+def response_dataset(time, data: Mapping[str, np.ndarray], *, backend: str, model,
+                     settings: Mapping[str, Any], engines=(), extra: Mapping[str, xr.DataArray] | None = None
+                     ) -> xr.Dataset:
+    """Build a ``response`` Dataset; refuses non-finite data (no NaN ever reaches a result)."""
+    time = np.asarray(time, dtype=float)
+    missing = [v for v in RESPONSE_VARS if v not in data]
+    if missing:
+        raise ValueError(f"response_dataset: missing variables {missing}")
+    vars_ = {}
+    for name in RESPONSE_VARS:
+        arr = np.asarray(data[name], dtype=float)
+        if arr.shape != time.shape:
+            raise ValueError(f"response_dataset: {name} has shape {arr.shape}, time has {time.shape}")
+        bad = ~np.isfinite(arr)
+        if bad.any():
+            t_bad = float(time[np.argmax(bad)])
+            raise SimulationError(f"{backend}: non-finite {name} at t = {t_bad:.6g} s; result not written")
+        vars_[name] = xr.DataArray(arr, dims=("time",), attrs={"units": UNITS[name], "long_name": LONG_NAMES[name]})
+    ds = xr.Dataset(vars_, coords={"time": ("time", time, {"units": "s"})})
+    for k, v in (extra or {}).items():
+        ds[k] = v
+    ds.attrs.update(_attrs("response", backend, model, settings, engines))
+    return ds
+
+
+def modes_dataset(frequencies_hz, *, backend: str, model, pose, settings: Mapping[str, Any],
+                  engines=(), damping_ratio=None, shapes=None) -> xr.Dataset:
+    f = np.asarray(frequencies_hz, dtype=float)
+    ds = xr.Dataset({"frequency_hz": xr.DataArray(f, dims=("mode",), attrs={"units": "Hz"})},
+                    coords={"mode": np.arange(1, f.size + 1)})
+    if damping_ratio is not None:
+        ds["damping_ratio"] = xr.DataArray(np.asarray(damping_ratio, float), dims=("mode",))
+    if shapes is not None:
+        ds["shape"] = xr.DataArray(np.asarray(shapes, float), dims=("dof", "mode"))
+    ds.attrs.update(_attrs("modes", backend, model, settings, engines))
+    ds.attrs["pose"] = json.dumps(_jsonable(pose))
+    return ds
+
+
+def settings_of(ds: xr.Dataset) -> dict:
+    return json.loads(ds.attrs.get("settings", "{}"))
+
+
+def save(ds: xr.Dataset, path: str | os.PathLike) -> Path:
+    """Write ``ds`` to NetCDF atomically: a temporary file in the same folder, then rename."""
+    path = Path(path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+        os.close(fd)
+    except OSError as exc:
+        raise FlexchaosError(f"cannot write {path}: {exc.strerror or exc}") from None
+    try:
+        ds.to_netcdf(tmp, engine="h5netcdf")
+        os.replace(tmp, path)
+    except OSError as exc:
+        Path(tmp).unlink(missing_ok=True)
+        raise FlexchaosError(f"cannot write {path}: {exc.strerror or exc}") from None
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def load(path: str | os.PathLike) -> xr.Dataset:
+    """Read a result file fully into memory; a missing or unreadable file is a clear error."""
+    path = Path(path)
+    if not path.is_file():
+        raise FlexchaosError(f"{path}: no such file")
+    try:
+        with xr.open_dataset(path, engine="h5netcdf") as ds:
+            return ds.load()
+    except Exception as exc:  # truncated/corrupt files raise a variety of h5py/OS errors
+        raise FlexchaosError(f"{path}: not a readable NetCDF result ({type(exc).__name__}: {exc})") from None
