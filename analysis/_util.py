@@ -1,0 +1,84 @@
+"""Small shared helpers: input coercion (numpy / xarray) and the analysis error type."""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from flexchaos.errors import InputError
+
+
+class AnalysisInputError(InputError, ValueError):
+    """Bad data or parameters for an estimator (too short, NaN, wrong channel).
+
+    It is both a :class:`flexchaos.errors.InputError` (so the CLI prints it cleanly and exits
+    with status 2) and a :class:`ValueError` (what library users expect)."""
+
+
+def as_array(data, channels: str | Sequence[str] | None = None) -> np.ndarray:
+    """Return ``data`` as a float array: 1-D (one channel) or 2-D ``(N, channels)``.
+
+    ``data`` may be a numpy array (1-D, or 2-D with time along axis 0), an
+    :class:`xarray.DataArray` or an :class:`xarray.Dataset`; for a Dataset, ``channels`` names
+    the variable (a string gives 1-D, a list gives 2-D)."""
+    if _is_dataset(data):
+        if channels is None:
+            raise AnalysisInputError("a Dataset needs channels= (e.g. 'x' or ['x', 'y', 'rz'])")
+        names = [channels] if isinstance(channels, str) else list(channels)
+        missing = [c for c in names if c not in data.variables]
+        if missing:
+            raise AnalysisInputError(
+                f"channel(s) {missing} not in the Dataset; available: {sorted(map(str, data.data_vars))}")
+        cols = [np.asarray(data[c].values, dtype=float) for c in names]
+        arr = cols[0] if isinstance(channels, str) else np.column_stack(cols)
+    else:
+        arr = np.asarray(getattr(data, "values", data), dtype=float)
+    if arr.ndim not in (1, 2):
+        raise AnalysisInputError(f"expected a 1-D series or a 2-D (N, channels) array, got shape {arr.shape}")
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        idx = int(np.argmax(bad.reshape(arr.shape[0], -1).any(axis=1)))
+        raise AnalysisInputError(f"series contains {int(bad.sum())} non-finite value(s); the first at index {idx}")
+    return arr
+
+
+def time_step_of(data, dt: float | None) -> float | None:
+    """``dt`` if given, else the (uniform) step of a Dataset/DataArray ``time`` coordinate."""
+    if dt is not None:
+        dt = float(dt)
+        if not dt > 0:
+            raise AnalysisInputError(f"dt must be positive, got {dt}")
+        return dt
+    t = getattr(data, "coords", {}).get("time") if hasattr(data, "coords") else None
+    if t is None:
+        return None
+    t = np.asarray(t.values, dtype=float)
+    if t.size < 2:
+        return None
+    steps = np.diff(t)
+    if np.ptp(steps) > 1e-6 * abs(steps.mean()):
+        raise AnalysisInputError("the time coordinate is not uniformly spaced; resample or give dt")
+    return float(steps.mean())
+
+
+def _is_dataset(obj) -> bool:
+    return type(obj).__name__ == "Dataset" and hasattr(obj, "data_vars")
+
+
+def jsonable(obj):
+    """Recursively convert numpy scalars/arrays (and tuples) into JSON-friendly Python types."""
+    if isinstance(obj, dict):
+        return {str(k): jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return jsonable(obj.tolist())
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        v = float(obj)
+        return v if np.isfinite(v) else None
+    return obj

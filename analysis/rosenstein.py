@@ -1,0 +1,323 @@
+"""Largest Lyapunov exponent from a time series: Rosenstein, Collins & De Luca (1993).
+
+The recipe the paper uses (its section 5): mean period P from the spectrum; delay tau and
+embedding dimension m; for every delay vector Y_j its nearest neighbour Y_j* with |j - j*| > P;
+the mean log distance y(i) = <ln ||Y_{j+i} - Y_{j*+i}||> of the pairs i steps later; the slope of
+a straight line fitted to the linear part of y(i), divided by dt, is the exponent [1/s].
+
+What this implementation adds (see docs/analysis.md):
+
+* tau = the smaller of the autocorrelation 1 - 1/e lag and the first mutual-information minimum;
+  m from Cao's method; P from the power-weighted mean frequency. All overridable.
+* KD-tree neighbour search with exact temporal exclusion; memory O(N).
+* The linear region is found automatically (between 20 % and 70 % of the rise of y(i) to its
+  plateau), and its R^2 is reported.
+* A verdict, ``exponential_divergence``: True only if the fitted line rises by at least
+  ``min_rise`` (one e-fold) across the window with R^2 >= ``min_r2``. Regular signals give a flat
+  or oscillating y(i) whose rise is far below one e-fold.
+* A 2-D input (N, channels) is the multichannel "combined direction" embedding: every channel
+  is standardised (zero mean, unit variance) and its m delays are put side by side.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from ._util import AnalysisInputError, as_array, jsonable, time_step_of
+from .embedding import cao_dimension, delay_autocorr, delay_embed, delay_mutual_information, nearest_neighbours
+from .spectrum import mean_period as _mean_period
+
+#: default fractions of the rise of y(i) (from y(0) to its plateau) that bound the fit window
+FIT_FRACTIONS = (0.2, 0.7)
+#: the verdict: minimum rise of the fitted line across the window [e-folds] and minimum R^2
+MIN_RISE = 1.0
+MIN_R2 = 0.9
+#: at least this many reference points must have a neighbour usable over the whole horizon
+MIN_REFERENCES = 50
+
+
+@dataclass(frozen=True)
+class LyapunovResult:
+    """Everything Rosenstein's estimator computed; never just a number.
+
+    Attributes
+    ----------
+    mle : float
+        Slope of the fitted line divided by dt [1/s] (the paper's number). NaN if no usable
+        neighbour pairs exist.
+    exponential_divergence : bool
+        The verdict: the fitted line rises by >= ``min_rise`` e-folds with R^2 >= ``min_r2``.
+    divergence_rise : float
+        Rise of the fitted line across the window, ``slope * (i1 - i0)`` [e-folds].
+    r2 : float
+        Coefficient of determination of the fit.
+    fit_range : (float, float)
+        Fit window [s]; ``fit_steps`` the same in steps.
+    delay, embedding_dimension : int
+        Embedding delay [samples] and dimension (delays per channel).
+    mean_period : float
+        Mean period [s] (``mean_period_steps`` in samples; the temporal exclusion uses it).
+    n_points : int
+        Length of the input series.
+    times, divergence, pair_counts : ndarray
+        The divergence curve: i*dt, y(i) = mean ln d_j(i), and the number of pairs averaged.
+    """
+
+    mle: float
+    exponential_divergence: bool
+    divergence_rise: float
+    r2: float
+    fit_range: tuple[float, float]
+    fit_steps: tuple[int, int]
+    delay: int
+    embedding_dimension: int
+    mean_period: float
+    mean_period_steps: float
+    theiler_window: int
+    n_points: int
+    n_channels: int
+    dt: float
+    max_steps: int
+    n_references: int
+    plateau: float
+    saturated: bool
+    times: np.ndarray = field(repr=False)
+    divergence: np.ndarray = field(repr=False)
+    pair_counts: np.ndarray = field(repr=False)
+    parameters: dict = field(default_factory=dict)
+    notes: tuple[str, ...] = ()
+
+    def to_dict(self) -> dict:
+        """JSON-serialisable dict (arrays as lists, NaN as None)."""
+        return jsonable(asdict(self))
+
+
+def lyapunov_rosenstein(series, dt: float | None = None, *, channels=None, delay: int | None = None,
+                        dim: int | None = None, mean_period: float | None = None,
+                        max_steps: int | None = None, fit_range: tuple[float, float] | None = None,
+                        fit_fractions: tuple[float, float] = FIT_FRACTIONS, min_rise: float = MIN_RISE,
+                        min_r2: float = MIN_R2, max_dim: int = 10, workers: int = 1) -> LyapunovResult:
+    """Largest Lyapunov exponent by Rosenstein's method, with a divergence verdict.
+
+    Parameters
+    ----------
+    series : array_like, shape (N,) or (N, channels), or xarray.Dataset
+        The series. A 2-D array (or a list of Dataset channels) gives the multichannel
+        "combined direction" embedding (channels standardised, m delays of each side by side).
+    dt : float
+        Sampling interval [s]; from the Dataset's ``time`` coordinate if omitted.
+    channels : str or list of str
+        Dataset variable(s), e.g. ``"x"`` or ``["x", "y", "rz"]``.
+    delay, dim : int, optional
+        Embedding delay [samples] and dimension; default: min(ACF 1-1/e lag, first MI minimum)
+        and Cao's method.
+    mean_period : float, optional
+        Mean period [s] for the temporal exclusion; default 1 / power-weighted mean frequency.
+    max_steps : int, optional
+        Horizon of the divergence curve [steps]; default min(max(30, 10 P), M // 3).
+    fit_range : (float, float), optional
+        Fit window [s], overriding the automatic detection.
+    fit_fractions : (float, float)
+        The automatic window spans from y(0) + f0*R to y(0) + f1*R, R = plateau - y(0).
+    min_rise, min_r2 : float
+        Verdict thresholds.
+    workers : int
+        Threads for the KD-tree queries (-1: all cores).
+
+    Returns
+    -------
+    LyapunovResult
+    """
+    x = as_array(series, channels)
+    dt = time_step_of(series, dt)
+    if dt is None:
+        raise AnalysisInputError("lyapunov_rosenstein needs dt (the sampling interval)")
+    n = x.shape[0]
+    n_ch = 1 if x.ndim == 1 else x.shape[1]
+    if n < 20:
+        raise AnalysisInputError(f"series has {n} points; Rosenstein's method needs at least a few hundred")
+    if x.ndim == 2:
+        sd = x.std(axis=0)
+        if np.any(sd == 0):
+            raise AnalysisInputError(f"channel(s) {list(np.nonzero(sd == 0)[0])} are constant")
+        x = (x - x.mean(axis=0)) / sd
+    elif np.ptp(x) == 0:
+        raise AnalysisInputError("the series is constant")
+    notes = []
+
+    p_steps = float(mean_period) / dt if mean_period is not None else _mean_period(x, 1.0)
+    theiler = int(math.ceil(p_steps))
+    delay_acf = delay_mi = None
+    if delay is None:
+        cols = [x] if x.ndim == 1 else [x[:, c] for c in range(n_ch)]
+        cands = []
+        for c in cols:
+            a = delay_autocorr(c)
+            mi = delay_mutual_information(c)
+            cands.append(min(a, mi) if mi is not None else a)
+            delay_acf = a if delay_acf is None else min(delay_acf, a)
+            delay_mi = mi if delay_mi is None or (mi is not None and mi < delay_mi) else delay_mi
+        delay = max(1, min(cands))
+    delay = int(delay)
+    cao = None
+    if dim is None:
+        cao = cao_dimension(x, delay, max_dim=max_dim, theiler=theiler, workers=workers)
+        dim = cao.dimension
+    dim = int(dim)
+
+    m_pts = n - (dim - 1) * delay
+    horizon_default = max_steps is None
+    if horizon_default:
+        max_steps = min(max(30, int(math.ceil(10 * p_steps))), max(1, m_pts // 3))
+    max_steps = int(max_steps)
+    n_required = (dim - 1) * delay + max_steps + 2 * theiler + 2 + MIN_REFERENCES
+    if horizon_default and max_steps < min(30, 2 * theiler):
+        n_required = max(n_required, 3 * (min(30, 2 * theiler)) + (dim - 1) * delay)
+    if n < n_required:
+        raise AnalysisInputError(
+            f"series has {n} points; with delay {delay}, dimension {dim}, mean period "
+            f"{p_steps:.1f} samples and a horizon of {max_steps} steps the estimator needs at "
+            f"least {n_required} points")
+
+    y_emb = delay_embed(x, dim, delay)
+    idx, d0 = nearest_neighbours(y_emb, theiler, workers=workers)
+    scale = math.sqrt(np.mean(np.sum((y_emb - y_emb.mean(axis=0)) ** 2, axis=1)))
+    floor = 1e-10 * scale
+    j = np.nonzero((idx >= 0) & (d0 > floor))[0]
+    jn = idx[j]
+    n_repeat = int(np.sum((idx >= 0) & (d0 <= floor)))
+    if n_repeat:
+        notes.append(f"{n_repeat} reference points whose nearest neighbour coincides to rounding "
+                     "(exact repetition) were left out")
+    n_full = int(np.sum(np.maximum(j, jn) + max_steps < m_pts))
+
+    curve, counts = divergence_curve(x, dim, delay, j, jn, max_steps)
+    times = np.arange(max_steps + 1) * dt
+
+    params = {"fit_fractions": list(fit_fractions), "min_rise": min_rise, "min_r2": min_r2,
+              "max_dim": max_dim, "delay_acf": delay_acf, "delay_mi": delay_mi,
+              "cao_E1": None if cao is None else cao.E1.tolist(),
+              "cao_E2": None if cao is None else cao.E2.tolist(),
+              "fit_range_given": None if fit_range is None else list(fit_range),
+              "distance_floor": floor}
+    common = dict(delay=delay, embedding_dimension=dim, mean_period=p_steps * dt,
+                  mean_period_steps=p_steps, theiler_window=theiler, n_points=n, n_channels=n_ch,
+                  dt=dt, max_steps=max_steps, n_references=n_full, times=times,
+                  divergence=curve, pair_counts=counts, parameters=params)
+
+    if n_full < 1 or not np.isfinite(curve[0]):
+        notes.append("no usable neighbour pairs (the series repeats itself exactly, i.e. it is "
+                     "periodic to rounding): no divergence to measure")
+        return LyapunovResult(mle=float("nan"), exponential_divergence=False, divergence_rise=0.0,
+                              r2=float("nan"), fit_range=(0.0, 0.0), fit_steps=(0, 0), plateau=float("nan"),
+                              saturated=False, notes=tuple(notes), **common)
+    if n_full < MIN_REFERENCES:
+        notes.append(f"only {n_full} reference pairs span the whole horizon: the curve is noisy")
+
+    good = np.isfinite(curve)
+    tail = curve[(2 * max_steps) // 3:]
+    plateau = float(np.nanmedian(tail)) if np.isfinite(tail).any() else float(curve[good][-1])
+    if fit_range is not None:
+        i0 = max(0, int(round(fit_range[0] / dt)))
+        i1 = min(max_steps, int(round(fit_range[1] / dt)))
+        if i1 - i0 < 2:
+            raise AnalysisInputError(f"fit_range {fit_range} s spans fewer than 3 steps of the curve (dt = {dt})")
+    else:
+        i0, i1 = _auto_window(curve, plateau, fit_fractions)
+    ii = np.arange(i0, i1 + 1)
+    ii = ii[np.isfinite(curve[ii])]
+    slope, intercept = np.polyfit(ii, curve[ii], 1)
+    resid = curve[ii] - (slope * ii + intercept)
+    var = curve[ii].var()
+    r2 = float(1.0 - resid.var() / var) if var > 0 else 0.0
+    rise = float(slope * (i1 - i0))
+    tail_slope = np.polyfit(np.arange(tail.size)[np.isfinite(tail)], tail[np.isfinite(tail)], 1)[0] \
+        if np.isfinite(tail).sum() >= 2 else np.nan
+    saturated = bool(np.isfinite(tail_slope) and abs(tail_slope) * tail.size < 0.25 * max(abs(rise), 1e-12) + 0.1)
+    if not saturated and rise >= min_rise:
+        notes.append("y(i) has not reached a plateau within the horizon; consider a larger max_steps")
+    verdict = bool(rise >= min_rise and r2 >= min_r2 and slope > 0)
+    if not verdict:
+        why = []
+        if rise < min_rise:
+            why.append(f"the fitted rise is {rise:.2f} e-folds (< {min_rise})")
+        if r2 < min_r2:
+            why.append(f"R^2 = {r2:.2f} (< {min_r2}): no linear region")
+        notes.append("no exponential divergence: " + "; ".join(why))
+    return LyapunovResult(mle=float(slope / dt), exponential_divergence=verdict, divergence_rise=rise,
+                          r2=r2, fit_range=(i0 * dt, i1 * dt), fit_steps=(int(i0), int(i1)),
+                          plateau=plateau, saturated=saturated, notes=tuple(notes), **common)
+
+
+def divergence_curve(x: np.ndarray, dim: int, delay: int, j: np.ndarray, jn: np.ndarray,
+                     max_steps: int) -> tuple[np.ndarray, np.ndarray]:
+    """Mean log distance y(i) of the pairs (j, jn) of delay vectors, i = 0..max_steps.
+
+    Works on the scalar differences e_s(j) = x[j+s] - x[jn+s] (all channels), keeping a rolling
+    buffer of the last (m-1) tau + 1 of their squares, so that each step costs O(pairs) and the
+    memory is O(pairs * m * tau) at most; the delay vectors are never gathered. Pairs are sorted
+    by how long they stay inside the data, so the valid pairs at step i are a prefix."""
+    x2 = x[:, None] if x.ndim == 1 else x
+    m_pts = x2.shape[0] - (dim - 1) * delay
+    life = m_pts - 1 - np.maximum(j, jn)              # last valid step of each pair
+    order = np.argsort(-life, kind="stable")
+    j, jn, life = j[order], jn[order], life[order]
+    n_valid = np.searchsorted(-life, -np.arange(max_steps + 1), side="right")
+    span = (dim - 1) * delay
+    buf: dict[int, np.ndarray] = {}
+
+    def sq(s, n):   # squared difference at offset s, summed over channels, first n pairs
+        if x.ndim == 1:
+            e = x[j[:n] + s] - x[jn[:n] + s]
+            return e * e
+        e = x2[j[:n] + s] - x2[jn[:n] + s]
+        return np.einsum("ij,ij->i", e, e)
+
+    curve = np.full(max_steps + 1, np.nan)
+    counts = np.zeros(max_steps + 1, dtype=np.int64)
+    for i in range(max_steps + 1):
+        n = int(n_valid[i])
+        if n == 0:
+            break
+        d2 = np.zeros(n)
+        for k in range(dim):
+            s = i + k * delay
+            if s not in buf:
+                buf[s] = sq(s, n)
+            d2 += buf[s][:n]
+        buf.pop(i, None)
+        pos = d2 > 0
+        npos = int(pos.sum())
+        counts[i] = npos
+        if npos:
+            curve[i] = 0.5 * (np.log(d2).mean() if npos == n else np.log(d2[pos]).mean())
+    return curve, counts
+
+
+def _auto_window(curve: np.ndarray, plateau: float, fractions) -> tuple[int, int]:
+    """Window [i0, i1] where y(i) first reaches y0 + f0 R and then y0 + f1 R (R = plateau - y0).
+
+    With no rise (R <= 0) the whole curve is used."""
+    y0 = curve[0]
+    rise = plateau - y0
+    k = curve.size - 1
+    if not rise > 0:
+        return 0, k
+    above0 = np.nonzero(curve >= y0 + fractions[0] * rise)[0]
+    i0 = int(above0[0]) if above0.size else 0
+    above1 = np.nonzero(curve[i0:] >= y0 + fractions[1] * rise)[0]
+    i1 = i0 + int(above1[0]) if above1.size else k
+    if i1 - i0 < 2:
+        i0 = max(0, min(i0, k - 2))
+        i1 = min(k, i0 + 2)
+    return i0, i1
+
+
+def combined_direction(ds, channels=("x", "y", "rz")) -> np.ndarray:
+    """The (N, channels) array that :func:`lyapunov_rosenstein` embeds as the "combined direction".
+
+    Each channel is standardised by the estimator, so units (m, rad) do not matter."""
+    return as_array(ds, list(channels))

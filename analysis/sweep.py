@@ -1,0 +1,314 @@
+"""Parameter sweeps and bifurcation diagrams through one executor interface.
+
+* local processes (``jobs=N``, :class:`concurrent.futures.ProcessPoolExecutor`; ``jobs=1`` runs
+  in-process) or a ``dask.distributed`` cluster (``scheduler="tcp://..."`` or a Client);
+  the same code path (submit + as-completed) for both;
+* every point's result is written to the sweep folder as soon as it finishes (temporary file +
+  ``os.replace``), so an interrupted sweep resumes with only the missing points;
+* per-point seeds from ``numpy.random.SeedSequence(seed).spawn(n)``: results do not depend on the
+  worker count or order;
+* a failed point is recorded (``status: failed`` with its reason) and the sweep goes on.
+
+Folder layout: ``sweep.json`` (parameters, seed, function name), ``point_00000.json`` per point
+(dict results inline) and ``point_00000.nc`` for Dataset results.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import os
+import sys
+import tempfile
+import traceback
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+from ._util import AnalysisInputError, jsonable
+
+MANIFEST = "sweep.json"
+
+
+# --------------------------------------------------------------------------- executors
+
+class _InlineExecutor:
+    """jobs=1: run each point in this process when its result is asked for."""
+
+    class _Done:
+        def __init__(self, fn, args):
+            self._fn, self._args = fn, args
+
+        def result(self):
+            return self._fn(*self._args)
+
+    def submit(self, fn, *args):
+        return self._Done(fn, args)
+
+    def as_completed(self, futures):
+        return iter(futures)
+
+    def close(self):
+        pass
+
+
+class _PoolExecutor:
+    def __init__(self, jobs: int):
+        import multiprocessing as mp
+        self._pool = ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn"))
+
+    def submit(self, fn, *args):
+        return self._pool.submit(fn, *args)
+
+    def as_completed(self, futures):
+        return as_completed(futures)
+
+    def close(self):
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+class _DaskExecutor:
+    def __init__(self, scheduler):
+        from distributed import Client, as_completed as dask_completed
+        self._as_completed = dask_completed
+        if isinstance(scheduler, Client):
+            self._client, self._own = scheduler, False
+        else:
+            self._client, self._own = Client(scheduler), True
+
+    def submit(self, fn, *args):
+        return self._client.submit(fn, *args, pure=False)
+
+    def as_completed(self, futures):
+        return self._as_completed(futures)
+
+    def close(self):
+        if self._own:
+            self._client.close()
+
+
+def make_executor(jobs: int = 1, scheduler=None):
+    """The executor for ``jobs`` local processes, or a dask cluster if ``scheduler`` is given."""
+    if scheduler is not None:
+        return _DaskExecutor(scheduler)
+    if jobs is None or int(jobs) <= 1:
+        return _InlineExecutor()
+    return _PoolExecutor(int(jobs))
+
+
+# --------------------------------------------------------------------------- points
+
+@dataclass(frozen=True)
+class FailedPoint:
+    """A point whose function raised; ``error`` is ``"Type: message"``."""
+
+    index: int
+    params: dict
+    error: str
+    traceback: str = ""
+
+    def to_dict(self):
+        return {"status": "failed", "index": self.index, "params": self.params, "error": self.error,
+                "traceback": self.traceback}
+
+
+def _run_point(func, params, seed, index):
+    """Top-level (picklable) worker: returns ("ok", result) or ("failed", message, traceback)."""
+    try:
+        return ("ok", func(params, seed))
+    except Exception as exc:   # a failed point is a result, not a crash
+        return ("failed", f"{type(exc).__name__}: {exc}", traceback.format_exc(limit=5))
+
+
+def point_seeds(seed: int, n: int) -> list[int]:
+    """Independent 63-bit integer seeds for ``n`` points from ``SeedSequence(seed).spawn(n)``."""
+    return [int(s.generate_state(1, dtype=np.uint64)[0] >> np.uint64(1))
+            for s in np.random.SeedSequence(seed).spawn(n)]
+
+
+def _atomic_write_bytes(path: Path, data: bytes):
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _point_path(out: Path, i: int, ext: str = "json") -> Path:
+    return out / f"point_{i:05d}.{ext}"
+
+
+def _write_point(out: Path, i: int, params: dict, seed: int, outcome):
+    if outcome[0] == "ok":
+        res = outcome[1]
+        if hasattr(res, "to_netcdf"):      # an xarray Dataset
+            from flexchaos.results import save
+            save(res, _point_path(out, i, "nc"))
+            rec = {"status": "ok", "index": i, "params": params, "seed": seed, "dataset": _point_path(out, i, "nc").name}
+        else:
+            if hasattr(res, "to_dict"):
+                res = res.to_dict()
+            rec = {"status": "ok", "index": i, "params": params, "seed": seed, "result": jsonable(res)}
+    else:
+        rec = {"status": "failed", "index": i, "params": params, "seed": seed, "error": outcome[1],
+               "traceback": outcome[2]}
+    _atomic_write_bytes(_point_path(out, i), json.dumps(rec).encode())
+
+
+def _read_point(out: Path, i: int):
+    p = _point_path(out, i)
+    try:
+        rec = json.loads(p.read_text())
+    except (OSError, ValueError):
+        return None
+    if rec.get("status") == "failed":
+        return FailedPoint(i, rec["params"], rec["error"], rec.get("traceback", ""))
+    if "dataset" in rec:
+        from flexchaos.results import load
+        try:
+            return load(out / rec["dataset"])
+        except Exception:
+            return None
+    return rec["result"]
+
+
+def _func_name(func) -> str:
+    f = func.func if isinstance(func, functools.partial) else func
+    return f"{getattr(f, '__module__', '?')}.{getattr(f, '__qualname__', repr(f))}"
+
+
+def run_sweep(func: Callable[[dict, int], Any], params: Sequence[dict], out_dir, *, jobs: int = 1,
+              scheduler=None, seed: int = 0, progress: bool = True, retry_failed: bool = False) -> list:
+    """Run ``func(params[i], seed_i)`` for every point, resumably, and return the results in order.
+
+    Parameters
+    ----------
+    func : callable
+        A picklable top-level function (or ``functools.partial`` of one) returning a
+        JSON-serialisable dict (or an object with ``to_dict``) or an :class:`xarray.Dataset`.
+    params : list of dict
+        JSON-serialisable parameters, one dict per point.
+    out_dir : path
+        The sweep folder; created if needed. A folder holding a different sweep (other params
+        or seed) is refused.
+    jobs : int
+        Local worker processes (1: in this process).
+    scheduler : str or distributed.Client, optional
+        A dask scheduler address; then ``jobs`` is ignored.
+    seed : int
+        Root of the per-point seeds.
+    progress : bool
+        A tqdm bar (points done / total) on stderr.
+    retry_failed : bool
+        Recompute points recorded as failed (default: keep the record).
+
+    Returns
+    -------
+    list
+        One entry per point: the dict / Dataset result, or a :class:`FailedPoint`.
+    """
+    params = [dict(p) for p in params]
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    manifest = {"params": jsonable(params), "seed": int(seed), "func": _func_name(func), "n_points": len(params)}
+    mpath = out / MANIFEST
+    if mpath.exists():
+        old = json.loads(mpath.read_text())
+        if old.get("params") != manifest["params"] or old.get("seed") != manifest["seed"]:
+            raise AnalysisInputError(f"{out}: holds a different sweep (other parameters or seed); use a new folder")
+    else:
+        _atomic_write_bytes(mpath, json.dumps(manifest, indent=1).encode())
+    seeds = point_seeds(seed, len(params))
+    results: list = [None] * len(params)
+    todo = []
+    for i in range(len(params)):
+        r = _read_point(out, i) if _point_path(out, i).exists() else None
+        if r is None or (retry_failed and isinstance(r, FailedPoint)):
+            todo.append(i)
+        else:
+            results[i] = r
+    from tqdm.auto import tqdm
+    bar = tqdm(total=len(params), initial=len(params) - len(todo), file=sys.stderr,
+               disable=not progress, desc="sweep", unit="pt")
+    if todo:
+        ex = make_executor(jobs, scheduler)
+        try:
+            futures = {}
+            for i in todo:
+                futures[ex.submit(_run_point, func, params[i], seeds[i], i)] = i
+            for fut in ex.as_completed(list(futures)):
+                i = futures[fut]
+                try:
+                    outcome = fut.result()
+                except Exception as exc:     # the worker itself died (e.g. killed process)
+                    outcome = ("failed", f"{type(exc).__name__}: {exc}", "")
+                _write_point(out, i, params[i], seeds[i], outcome)
+                results[i] = _read_point(out, i)   # what a resumed run will read
+                bar.update(1)
+        finally:
+            ex.close()
+            bar.close()
+    else:
+        bar.close()
+    return results
+
+
+# --------------------------------------------------------------------------- bifurcation
+
+@dataclass(frozen=True)
+class Bifurcation:
+    """Poincaré points per parameter value (``points[k]`` is an array for ``values[k]``)."""
+
+    parameter: str
+    values: np.ndarray
+    points: list
+    failed: list
+
+    def flat(self):
+        """(parameter value, point) pairs as two flat arrays, for scatter plots."""
+        xs = [np.full(len(p), v) for v, p in zip(self.values, self.points) if p is not None]
+        ys = [np.asarray(p) for p in self.points if p is not None]
+        return (np.concatenate(xs), np.concatenate(ys)) if xs else (np.empty(0), np.empty(0))
+
+
+def _bifurcation_point(params, seed, *, simulate, parameter, channel, period, t_transient, phase):
+    from .phase import stroboscopic
+    value = params[parameter]
+    res = simulate(value, seed)
+    if hasattr(res, "data_vars"):
+        t, x = np.asarray(res["time"].values, float), np.asarray(res[channel].values, float)
+    else:
+        t, x = (np.asarray(a, float) for a in res)
+    T = period(value) if callable(period) else float(period)
+    pts = stroboscopic(t, x, period=T, phase=phase, t_transient=t_transient)
+    return {"value": value, "period": T, "points": pts.values.tolist()}
+
+
+def bifurcation(simulate: Callable, values, out_dir, *, period, t_transient: float, channel: str = "x",
+                parameter: str = "value", phase: float = 0.0, jobs: int = 1, scheduler=None, seed: int = 0,
+                progress: bool = True) -> Bifurcation:
+    """Bifurcation diagram: for each parameter value simulate, drop the transient, and sample
+    stroboscopically once per period.
+
+    ``simulate(value, seed)`` (picklable, top level) returns a response Dataset (``channel`` is
+    read) or a ``(t, x)`` pair. ``period`` is a number [s] or a picklable ``period(value)``.
+    Runs through :func:`run_sweep` (resumable, parallel)."""
+    values = np.asarray(values, dtype=float)
+    func = functools.partial(_bifurcation_point, simulate=simulate, parameter=parameter, channel=channel,
+                             period=period, t_transient=t_transient, phase=phase)
+    res = run_sweep(func, [{parameter: float(v)} for v in values], out_dir, jobs=jobs, scheduler=scheduler,
+                    seed=seed, progress=progress)
+    points, failed = [], []
+    for r in res:
+        if isinstance(r, FailedPoint):
+            points.append(None)
+            failed.append(r)
+        else:
+            points.append(np.asarray(r["points"], float))
+    return Bifurcation(parameter, values, points, failed)

@@ -1,0 +1,288 @@
+"""Standard test systems with known Lyapunov exponents, as series generators and as
+:class:`~flexchaos.analysis.benettin.DynamicalSystem` implementations.
+
+Known largest exponents (per iteration for maps, 1/s for flows):
+
+=====================================  =========================  =====================
+system                                  parameters                 largest exponent
+=====================================  =========================  =====================
+logistic map                            r = 4                      ln 2 = 0.6931
+Hénon map                               a = 1.4, b = 0.3           0.4192
+Lorenz flow                             sigma=10, rho=28, b=8/3    0.9056
+damped linear oscillator                omega_n, zeta < 1          -zeta * omega_n
+linear time-varying (damped Mathieu)    stable parameters          -zeta * omega_n
+quasi-periodic signal                   two incommensurate freqs   0
+=====================================  =========================  =====================
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.linalg import expm
+
+LOGISTIC_LLE = math.log(2.0)
+HENON_LLE = 0.41922
+LORENZ_LLE = 0.9056
+
+
+# ----------------------------------------------------------------------------- generators
+
+def logistic_series(n: int, r: float = 4.0, x0: float = 0.1, transient: int = 100) -> np.ndarray:
+    """Logistic map ``x <- r x (1 - x)``: ``n`` iterates after ``transient``."""
+    x = float(x0)
+    out = np.empty(n)
+    for i in range(transient + n):
+        x = r * x * (1.0 - x)
+        if i >= transient:
+            out[i - transient] = x
+    return out
+
+
+def henon_series(n: int, a: float = 1.4, b: float = 0.3, x0=(0.1, 0.1), transient: int = 100,
+                 full: bool = False) -> np.ndarray:
+    """Hénon map ``x <- 1 - a x^2 + y, y <- b x``: the x component (or (n, 2) if ``full``)."""
+    x, y = map(float, x0)
+    out = np.empty((n, 2))
+    for i in range(transient + n):
+        x, y = 1.0 - a * x * x + y, b * x
+        if i >= transient:
+            out[i - transient] = x, y
+    return out if full else out[:, 0]
+
+
+def _lorenz_rhs(sigma, rho, beta):
+    def f(t, s):
+        x, y, z = s
+        return [sigma * (y - x), x * (rho - z) - y, x * y - beta * z]
+    return f
+
+
+def lorenz_series(n: int, dt: float = 0.01, *, sigma: float = 10.0, rho: float = 28.0,
+                  beta: float = 8.0 / 3.0, x0=(1.0, 1.0, 1.0), transient: float = 50.0,
+                  full: bool = False) -> np.ndarray:
+    """Lorenz flow sampled every ``dt`` after ``transient`` (DOP853, rtol 1e-10).
+
+    Returns the x component, or ``(n, 3)`` if ``full``."""
+    f = _lorenz_rhs(sigma, rho, beta)
+    s0 = solve_ivp(f, (0.0, transient), x0, method="DOP853", rtol=1e-10, atol=1e-12).y[:, -1]
+    t = np.arange(n) * dt
+    sol = solve_ivp(f, (0.0, t[-1]), s0, method="DOP853", t_eval=t, rtol=1e-10, atol=1e-12)
+    y = sol.y.T
+    return y if full else y[:, 0]
+
+
+def periodic_series(n: int, dt: float, freqs=(1.0,), amps=None, phases=None) -> np.ndarray:
+    """Sum of sinusoids (periodic when the frequencies are commensurate)."""
+    t = np.arange(n) * dt
+    amps = np.ones(len(freqs)) if amps is None else amps
+    phases = np.zeros(len(freqs)) if phases is None else phases
+    return sum(a * np.sin(2 * np.pi * f * t + p) for f, a, p in zip(freqs, amps, phases))
+
+
+def quasiperiodic_series(n: int, dt: float, f1: float = 1.0, f2: float = (1 + 5 ** 0.5) / 2,
+                         a2: float = 0.6) -> np.ndarray:
+    """``sin(2 pi f1 t) + a2 sin(2 pi f2 t)`` with incommensurate f1, f2 (golden ratio)."""
+    return periodic_series(n, dt, (f1, f2), (1.0, a2), (0.0, 0.3))
+
+
+def damped_driven_oscillator_series(n: int, dt: float, *, omega_n: float = 2 * np.pi, zeta: float = 0.05,
+                                    forcing=((1.0, 0.37), (0.5, 0.61)), x0=(1.0, 0.0),
+                                    transient: float = 0.0, full: bool = False) -> np.ndarray:
+    """Linear oscillator ``x'' + 2 zeta wn x' + wn^2 x = sum A cos(2 pi f t)`` (exact solution
+    by superposition of the free decay and the steady-state responses). ``forcing`` is a list of
+    (amplitude, frequency [Hz]) pairs; default two incommensurate harmonics (quasi-periodic)."""
+    t = np.arange(n) * dt + transient
+    x = np.zeros(n)
+    v = np.zeros(n)
+    x_p0 = v_p0 = 0.0
+    for amp, f in forcing:
+        w = 2 * np.pi * f
+        h = amp / (omega_n ** 2 - w ** 2 + 2j * zeta * omega_n * w)
+        x += np.real(h * np.exp(1j * w * t))
+        v += np.real(1j * w * h * np.exp(1j * w * t))
+        x_p0 += np.real(h)
+        v_p0 += np.real(1j * w * h)
+    # free response with the remaining initial condition at t = 0
+    sys = DampedOscillator(omega_n, zeta, state=(x0[0] - x_p0, x0[1] - v_p0))
+    a = sys.matrix()
+    phi = expm(a * transient) @ sys.get_state()
+    step = expm(a * dt)
+    free = np.empty((n, 2))
+    for i in range(n):
+        free[i] = phi
+        phi = step @ phi
+    x += free[:, 0]
+    v += free[:, 1]
+    return np.column_stack([x, v]) if full else x
+
+
+def mathieu_series(n: int, dt: float, *, omega_n: float = 2 * np.pi, zeta: float = 0.0,
+                   eps: float = 0.3, Omega: float = 2 * np.pi * 0.71, x0=(1.0, 0.0),
+                   transient: float = 0.0, forcing: float = 0.0, full: bool = False) -> np.ndarray:
+    """Linear time-varying oscillator ``x'' + 2 zeta wn x' + wn^2 (1 + eps cos(Omega t)) x = F cos(Omega t)``.
+
+    The defaults (eps = 0.3, Omega/wn = 0.71) lie in a stable region of the Mathieu chart:
+    the response is quasi-periodic and its exponents are ``-zeta * wn``."""
+    sys = MathieuOscillator(omega_n, zeta, eps, Omega, forcing=forcing, state=(x0[0], x0[1], 0.0),
+                            h=min(dt, 2 * np.pi / max(omega_n, Omega) / 50))
+    if transient > 0:
+        sys.advance(transient)
+    out = np.empty((n, 2))
+    for i in range(n):
+        out[i] = sys.get_state()[:2]
+        sys.advance(dt)
+    return out if full else out[:, 0]
+
+
+# ------------------------------------------------------------------ Benettin systems
+
+class LogisticMap:
+    """Logistic map as a :class:`DynamicalSystem`; one iteration per unit of time."""
+
+    def __init__(self, r: float = 4.0, x0: float = 0.3):
+        self.r = r
+        self.x = float(x0)
+
+    def get_state(self):
+        return np.array([self.x])
+
+    def set_state(self, state):
+        self.x = float(state[0])
+
+    def advance(self, duration):
+        for _ in range(int(round(duration))):
+            self.x = self.r * self.x * (1.0 - self.x)
+
+
+class HenonMap:
+    """Hénon map as a :class:`DynamicalSystem`; one iteration per unit of time."""
+
+    def __init__(self, a: float = 1.4, b: float = 0.3, state=(0.1, 0.1)):
+        self.a, self.b = a, b
+        self.s = np.array(state, dtype=float)
+
+    def get_state(self):
+        return self.s.copy()
+
+    def set_state(self, state):
+        self.s = np.array(state, dtype=float)
+
+    def advance(self, duration):
+        x, y = self.s
+        for _ in range(int(round(duration))):
+            x, y = 1.0 - self.a * x * x + y, self.b * x
+        self.s = np.array([x, y])
+
+
+class LorenzSystem:
+    """Lorenz flow, classical RK4 with fixed step ``h`` (pure-Python floats: fast for 3 states)."""
+
+    def __init__(self, sigma: float = 10.0, rho: float = 28.0, beta: float = 8.0 / 3.0,
+                 state=(1.0, 1.0, 1.0), h: float = 0.005):
+        self.p = (sigma, rho, beta)
+        self.s = tuple(float(v) for v in state)
+        self.h = h
+
+    def get_state(self):
+        return np.array(self.s)
+
+    def set_state(self, state):
+        self.s = tuple(float(v) for v in state)
+
+    def advance(self, duration):
+        sg, rh, bt = self.p
+        n = max(1, int(round(duration / self.h)))
+        h = duration / n
+        x, y, z = self.s
+        for _ in range(n):
+            k1x, k1y, k1z = sg * (y - x), x * (rh - z) - y, x * y - bt * z
+            x2, y2, z2 = x + 0.5 * h * k1x, y + 0.5 * h * k1y, z + 0.5 * h * k1z
+            k2x, k2y, k2z = sg * (y2 - x2), x2 * (rh - z2) - y2, x2 * y2 - bt * z2
+            x3, y3, z3 = x + 0.5 * h * k2x, y + 0.5 * h * k2y, z + 0.5 * h * k2z
+            k3x, k3y, k3z = sg * (y3 - x3), x3 * (rh - z3) - y3, x3 * y3 - bt * z3
+            x4, y4, z4 = x + h * k3x, y + h * k3y, z + h * k3z
+            k4x, k4y, k4z = sg * (y4 - x4), x4 * (rh - z4) - y4, x4 * y4 - bt * z4
+            x += h / 6.0 * (k1x + 2 * k2x + 2 * k3x + k4x)
+            y += h / 6.0 * (k1y + 2 * k2y + 2 * k3y + k4y)
+            z += h / 6.0 * (k1z + 2 * k2z + 2 * k3z + k4z)
+        self.s = (x, y, z)
+
+
+class DampedOscillator:
+    """``x'' + 2 zeta wn x' + wn^2 x = 0``, advanced exactly by the matrix exponential.
+
+    Both Lyapunov exponents equal ``-zeta * wn`` for ``zeta < 1``. ``state_weights`` gives the
+    energy-like norm (velocity divided by wn)."""
+
+    def __init__(self, omega_n: float = 2 * np.pi, zeta: float = 0.05, state=(1.0, 0.0)):
+        self.omega_n, self.zeta = float(omega_n), float(zeta)
+        self.s = np.array(state, dtype=float)
+        self._cache: dict[float, np.ndarray] = {}
+
+    def matrix(self):
+        wn, z = self.omega_n, self.zeta
+        return np.array([[0.0, 1.0], [-wn * wn, -2 * z * wn]])
+
+    def get_state(self):
+        return self.s.copy()
+
+    def set_state(self, state):
+        self.s = np.array(state, dtype=float)
+
+    def advance(self, duration):
+        key = float(duration)
+        if key not in self._cache:
+            self._cache[key] = expm(self.matrix() * key)
+        self.s = self._cache[key] @ self.s
+
+    def state_weights(self):
+        return np.array([1.0, 1.0 / self.omega_n])
+
+
+class MathieuOscillator:
+    """Damped (optionally forced) Mathieu oscillator with time in the state: ``[x, v, t]``.
+
+    ``perturbation_basis`` excludes the time component (a perturbation of the clock is not
+    admissible) — a small model of the constraint nullspace the robot backends provide.
+    Integrated by RK4 with step ``h``."""
+
+    def __init__(self, omega_n=2 * np.pi, zeta=0.02, eps=0.3, Omega=2 * np.pi * 0.71, *,
+                 forcing: float = 0.0, state=(1.0, 0.0, 0.0), h: float = 0.002):
+        self.wn, self.zeta, self.eps, self.Om, self.F = omega_n, zeta, eps, Omega, forcing
+        self.s = np.array(state, dtype=float)
+        self.h = h
+
+    def _f(self, x, v, t):
+        wn = self.wn
+        return v, (self.F * math.cos(self.Om * t) - 2 * self.zeta * wn * v
+                   - wn * wn * (1 + self.eps * math.cos(self.Om * t)) * x)
+
+    def get_state(self):
+        return self.s.copy()
+
+    def set_state(self, state):
+        self.s = np.array(state, dtype=float)
+
+    def advance(self, duration):
+        n = max(1, int(round(duration / self.h)))
+        h = duration / n
+        x, v, t = map(float, self.s)
+        f = self._f
+        for _ in range(n):
+            a1, b1 = f(x, v, t)
+            a2, b2 = f(x + 0.5 * h * a1, v + 0.5 * h * b1, t + 0.5 * h)
+            a3, b3 = f(x + 0.5 * h * a2, v + 0.5 * h * b2, t + 0.5 * h)
+            a4, b4 = f(x + h * a3, v + h * b3, t + h)
+            x += h / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
+            v += h / 6 * (b1 + 2 * b2 + 2 * b3 + b4)
+            t += h
+        self.s = np.array([x, v, t])
+
+    def perturbation_basis(self):
+        return np.array([[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]])
+
+    def state_weights(self):
+        return np.array([1.0, 1.0 / self.wn, 1.0])

@@ -1,0 +1,89 @@
+"""``flexchaos lyapunov`` and ``flexchaos zero-one``: chaos indicators of a series file."""
+
+from __future__ import annotations
+
+import json
+
+from ..errors import InputError
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "lyapunov", help="largest Lyapunov exponent of a series (Rosenstein) with a divergence verdict",
+        description="Largest Lyapunov exponent by Rosenstein's method [1/s]. SERIES is .csv (header "
+                    "row; first column or --column), .npy (1-D) or .nc (variable via --column).")
+    p.add_argument("series", metavar="SERIES")
+    p.add_argument("--dt", type=float, required=True, help="sampling interval [s]")
+    p.add_argument("--column", help="column (.csv) or variable (.nc) to analyse")
+    p.add_argument("--delay", type=int, help="embedding delay [samples] (default: automatic)")
+    p.add_argument("--dim", type=int, help="embedding dimension (default: Cao's method)")
+    p.add_argument("--max-steps", type=int, help="horizon of the divergence curve [steps]")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_lyapunov)
+
+    z = subparsers.add_parser(
+        "zero-one", help="0-1 test for chaos (Gottwald-Melbourne): K near 0 regular, near 1 chaotic",
+        description="0-1 test for chaos, median K over random c. Flows are subsampled "
+                    "automatically (first mutual-information minimum) unless --subsample is given.")
+    z.add_argument("series", metavar="SERIES")
+    z.add_argument("--dt", type=float, help="sampling interval [s] (reported only)")
+    z.add_argument("--column", help="column (.csv) or variable (.nc) to analyse")
+    z.add_argument("--subsample", default="auto", help="keep every k-th sample, or 'auto' (default)")
+    z.add_argument("--seed", type=int, default=0, help="seed of the random c values")
+    z.add_argument("--json", action="store_true", help="print one JSON object")
+    z.set_defaults(func=_zero_one)
+
+
+def _lyapunov(args) -> int:
+    from ..analysis.io import read_series
+    from ..analysis.rosenstein import lyapunov_rosenstein
+    if not args.dt > 0:
+        raise InputError(f"--dt must be positive, got {args.dt}")
+    x, name, _ = read_series(args.series, args.column)
+    try:
+        res = lyapunov_rosenstein(x, args.dt, delay=args.delay, dim=args.dim, max_steps=args.max_steps)
+    except InputError as exc:
+        raise InputError(f"{args.series}: column {name!r}: {exc}") from None
+    if args.json:
+        d = res.to_dict()
+        d["series"] = str(args.series)
+        d["column"] = name
+        print(json.dumps(d))
+    else:
+        verdict = "exponential divergence" if res.exponential_divergence else "NO exponential divergence"
+        print(f"{args.series} [{name}]: largest Lyapunov exponent {res.mle:.4g} 1/s ({verdict})")
+        print(f"  delay {res.delay} samples, dimension {res.embedding_dimension}, mean period "
+              f"{res.mean_period:.4g} s, fit {res.fit_range[0]:.4g}-{res.fit_range[1]:.4g} s, "
+              f"R^2 {res.r2:.3f}, rise {res.divergence_rise:.2f} e-folds, {res.n_points} points")
+        for note in res.notes:
+            print(f"  note: {note}")
+    return 0
+
+
+def _zero_one(args) -> int:
+    from ..analysis.io import read_series
+    from ..analysis.zero_one import zero_one_test
+    sub = args.subsample
+    if sub != "auto":
+        try:
+            sub = int(sub)
+        except ValueError:
+            raise InputError(f"--subsample must be an integer or 'auto', got {sub!r}") from None
+    x, name, _ = read_series(args.series, args.column)
+    try:
+        res = zero_one_test(x, dt=args.dt, subsample=sub, seed=args.seed)
+    except InputError as exc:
+        raise InputError(f"{args.series}: column {name!r}: {exc}") from None
+    if args.json:
+        d = res.to_dict()
+        d.pop("K_c"), d.pop("c")
+        d["K_c_quartiles"] = [float(q) for q in __import__("numpy").percentile(res.K_c, [25, 50, 75])]
+        d["series"] = str(args.series)
+        d["column"] = name
+        print(json.dumps(d))
+    else:
+        print(f"{args.series} [{name}]: K = {res.K:.3f} ({'chaotic' if res.chaotic else 'regular'}; "
+              f"subsample {res.subsample}, {res.n_used} points)")
+        for note in res.notes:
+            print(f"  note: {note}")
+    return 0
