@@ -70,6 +70,14 @@ class Simulator(ABC):
     def _simulate(self, settings: RunSettings, progress: bool) -> xr.Dataset:
         ...
 
+    def dynamical_system(self, *, radius: float | None = None, omega: float | None = None,
+                         t_end: float | None = None, dt: float | None = None, method: str | None = None):
+        """A view of one run as a dynamical system for model-based Lyapunov exponents (Benettin):
+        an object with ``get_state() -> ndarray``, ``set_state(x)``, ``advance(duration)``,
+        ``time`` and optionally ``state_weights()`` / ``perturbation_basis()``. It starts at t = 0
+        in the run's initial state; ``advance`` integrates with the run's integrator and step."""
+        raise NotImplementedError(f"backend {self.name!r} offers no model-based Lyapunov support")
+
     # ------------------------------------------------------------------ shared helpers
     def run_settings(self, *, radius=None, omega=None, t_end=None, dt=None, method=None) -> RunSettings:
         m = self.model
