@@ -35,7 +35,8 @@ class Spectrum:
 
     def peaks(self, n: int = 5, min_rel_height: float = 0.05):
         """The ``n`` largest peaks, see :func:`dominant_peaks`."""
-        return dominant_peaks(self.frequency, self.amplitude, n=n, min_rel_height=min_rel_height)
+        return dominant_peaks(self.frequency, self.amplitude, n=n, min_rel_height=min_rel_height,
+                              interpolate_amplitude=self.window != "flattop")
 
     def to_dict(self) -> dict:
         return jsonable({"frequency": self.frequency, "amplitude": self.amplitude,
@@ -78,12 +79,16 @@ def amplitude_spectrum(x, dt: float | None = None, *, window: str = "hann", detr
     return Spectrum(np.fft.rfftfreq(n, dt), amp, window, dt)
 
 
-def dominant_peaks(freq, amp, *, n: int = 5, min_rel_height: float = 0.05):
+def dominant_peaks(freq, amp, *, n: int = 5, min_rel_height: float = 0.05, interpolate_amplitude: bool = True):
     """The ``n`` largest local maxima of an amplitude spectrum, frequencies interpolated.
 
     The frequency and height of each peak are refined by a parabola through the log-amplitude at
     the peak bin and its two neighbours (exact for a Gaussian-shaped peak; for a Hann window the
-    frequency error is a few percent of a bin).
+    frequency error is a few percent of a bin and the height within ~3 %; use the flat-top
+    window for amplitudes).
+
+    With ``interpolate_amplitude=False`` the bin's own amplitude is returned (the right choice
+    for a flat-top window, whose bin value is already within 0.02 % of the true amplitude).
 
     Returns
     -------
@@ -101,7 +106,8 @@ def dominant_peaks(freq, amp, *, n: int = 5, min_rel_height: float = 0.05):
         a, b, c = np.log(np.maximum(amp[i - 1:i + 2], 1e-300))
         den = a - 2 * b + c
         p = 0.5 * (a - c) / den if den < 0 else 0.0
-        out.append((float(freq[i] + p * df), float(np.exp(b - 0.25 * (a - c) * p))))
+        height = np.exp(b - 0.25 * (a - c) * p) if interpolate_amplitude else np.exp(b)
+        out.append((float(freq[i] + p * df), float(height)))
     return out
 
 

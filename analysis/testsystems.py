@@ -286,3 +286,28 @@ class MathieuOscillator:
 
     def state_weights(self):
         return np.array([1.0, 1.0 / self.wn, 1.0])
+
+
+# ------------------------------------------------------------ demo sweep point (tests, benchmark)
+
+def demo_point(params: dict, seed: int) -> dict:
+    """A small, picklable sweep function: Benettin exponent of the logistic map at ``r``.
+
+    ``params``: ``r`` (map parameter), ``n`` (iterations, default 2000, the CPU cost), optional
+    ``sleep`` [s] (to make a point slow), ``fail`` (raise ValueError) and ``log_dir`` (touch a
+    file per computation, so tests can count what was computed). The seed drives the initial
+    condition, so the result depends on it (and on nothing else)."""
+    import os
+    import time
+    if params.get("log_dir"):
+        open(os.path.join(params["log_dir"], f"{params['r']:.6f}-{os.getpid()}-{time.time_ns()}"), "w").close()
+    if params.get("fail"):
+        raise ValueError(f"asked to fail at r = {params['r']}")
+    if params.get("sleep"):
+        time.sleep(params["sleep"])
+    from .benettin import benettin_lle
+    rng = np.random.default_rng(seed)
+    x0 = float(rng.uniform(0.1, 0.9))
+    res = benettin_lle(LogisticMap(params["r"], x0), d0=1e-9, renorm_interval=1,
+                       n_renorm=int(params.get("n", 2000)), t_transient=100, seed=seed)
+    return {"r": params["r"], "x0": x0, "lle": res.exponent}

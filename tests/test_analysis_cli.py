@@ -1,0 +1,89 @@
+"""``flexchaos lyapunov`` / ``flexchaos zero-one``: JSON output and clear errors (exit 2, no traceback)."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from flexchaos.analysis import testsystems as ts
+from flexchaos.cli import main
+
+EXE = Path(sys.executable).with_name("flexchaos")
+LYAP_KEYS = {"mle", "exponential_divergence", "delay", "embedding_dimension", "mean_period",
+             "fit_range", "r2", "divergence_rise", "n_points"}
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    d = tmp_path_factory.mktemp("series")
+    henon = ts.henon_series(600)
+    np.save(d / "henon.npy", henon)
+    t = np.arange(600) * 1.0
+    np.savetxt(d / "henon.csv", np.column_stack([t, henon, henon ** 2]), delimiter=",",
+               header="time,x,x2", comments="")
+    ds = xr.Dataset({"x": ("time", henon), "y": ("time", np.roll(henon, 1))}, coords={"time": t})
+    ds.to_netcdf(d / "henon.nc", engine="h5netcdf")
+    bad = henon.copy()
+    bad[77] = np.nan
+    np.save(d / "nan.npy", bad)
+    np.save(d / "short.npy", henon[:40])
+    return d
+
+
+def _json(capsys, argv):
+    assert main(argv) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_lyapunov_json_from_npy_csv_nc(files, capsys):
+    a = _json(capsys, ["lyapunov", str(files / "henon.npy"), "--dt", "1", "--json"])
+    assert LYAP_KEYS <= a.keys()
+    assert a["exponential_divergence"] is True
+    assert abs(a["mle"] / ts.HENON_LLE - 1) < 0.10
+    b = _json(capsys, ["lyapunov", str(files / "henon.csv"), "--dt", "1", "--json"])
+    assert b["column"] == "x" and b["mle"] == a["mle"]            # first non-time column
+    c = _json(capsys, ["lyapunov", str(files / "henon.nc"), "--dt", "1", "--column", "x", "--json"])
+    assert c["mle"] == a["mle"]
+
+
+def test_lyapunov_text_output(files, capsys):
+    assert main(["lyapunov", str(files / "henon.npy"), "--dt", "0.5"]) == 0
+    out = capsys.readouterr().out
+    assert "1/s" in out and "exponential divergence" in out
+
+
+def test_zero_one_json(files, capsys):
+    z = _json(capsys, ["zero-one", str(files / "henon.npy"), "--json"])
+    assert z["K"] > 0.8 and "subsample" in z
+
+
+@pytest.mark.parametrize("argv,message", [
+    (["lyapunov", "{d}/missing.csv", "--dt", "1"], "missing.csv: no such file"),
+    (["lyapunov", "{d}/henon.csv", "--dt", "1", "--column", "q"], "no column 'q'; available: time, x, x2"),
+    (["lyapunov", "{d}/henon.nc", "--dt", "1", "--column", "z"], "no variable 'z'; available: x, y"),
+    (["lyapunov", "{d}/henon.nc", "--dt", "1"], "choose one with --column"),
+    (["lyapunov", "{d}/nan.npy", "--dt", "1"], "first at index 77"),
+    (["lyapunov", "{d}/short.npy", "--dt", "1", "--delay", "1", "--dim", "2"], "needs at least"),
+    (["zero-one", "{d}/short.npy"], "needs at least 100"),
+    (["zero-one", "{d}/henon.csv", "--column", "nope"], "available: time, x, x2"),
+])
+def test_errors_are_clear(files, capsys, argv, message):
+    argv = [a.format(d=files) for a in argv]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("flexchaos: error: ") and message in err and "Traceback" not in err
+
+
+def test_installed_command_exit_code_and_no_traceback(files):
+    if not EXE.exists():
+        pytest.skip("flexchaos script not installed next to the interpreter")
+    ok = subprocess.run([str(EXE), "lyapunov", str(files / "henon.npy"), "--dt", "1", "--json"],
+                        capture_output=True, text=True, timeout=120)
+    assert ok.returncode == 0 and LYAP_KEYS <= json.loads(ok.stdout).keys()
+    bad = subprocess.run([str(EXE), "lyapunov", str(files / "nan.npy"), "--dt", "1"],
+                         capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 2 and "index 77" in bad.stderr and "Traceback" not in bad.stderr

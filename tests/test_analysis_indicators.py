@@ -1,0 +1,109 @@
+"""0-1 test, surrogate test and the model-based (Benettin) exponent on known systems."""
+
+import math
+
+import numpy as np
+import pytest
+
+from flexchaos.analysis import testsystems as ts
+from flexchaos.analysis.benettin import DynamicalSystem, benettin_lle
+from flexchaos.analysis.surrogates import iaaft, prediction_error, surrogate_test
+from flexchaos.analysis.zero_one import zero_one_test
+
+DT = 0.01
+
+
+@pytest.mark.parametrize("name,x", [
+    ("logistic r=4", ts.logistic_series(2000)),
+    ("henon", ts.henon_series(2000)),
+    ("lorenz (auto-subsampled)", ts.lorenz_series(20000, DT)),
+])
+def test_zero_one_chaotic_near_one(name, x):
+    r = zero_one_test(x)
+    assert r.K > 0.9, name
+    assert r.chaotic
+
+
+@pytest.mark.parametrize("name,x", [
+    ("logistic r=3.55 (period 8)", ts.logistic_series(2000, r=3.55)),
+    ("periodic", ts.periodic_series(20000, DT, (1.013,))),
+    ("quasi-periodic", ts.quasiperiodic_series(20000, DT)),
+    ("damped driven oscillator", ts.damped_driven_oscillator_series(20000, DT, x0=(5.0, 0.0))),
+    ("Mathieu", ts.mathieu_series(20000, DT)),
+])
+def test_zero_one_regular_near_zero(name, x):
+    r = zero_one_test(x)
+    assert r.K < 0.2, name
+
+
+def test_zero_one_oversampled_flow_needs_subsampling_and_says_so():
+    x = ts.lorenz_series(20000, DT)
+    r = zero_one_test(x, subsample=1)
+    assert r.K < 0.5                                  # the known failure when oversampled
+    assert any("oversampled" in n for n in r.notes)
+    assert zero_one_test(x).subsample > 5
+
+
+def test_zero_one_is_reproducible_and_serialisable():
+    import json
+    x = ts.logistic_series(1000)
+    a, b = zero_one_test(x, seed=3), zero_one_test(x, seed=3)
+    assert a.K == b.K
+    assert json.loads(json.dumps(a.to_dict()))["K"] == a.K
+
+
+def test_iaaft_keeps_values_and_spectrum():
+    rng = np.random.default_rng(0)
+    x = ts.lorenz_series(2048, 0.02)
+    s = iaaft(x, rng)
+    np.testing.assert_array_equal(np.sort(s), np.sort(x))
+    ax, as_ = np.abs(np.fft.rfft(x)), np.abs(np.fft.rfft(s))
+    assert np.linalg.norm(ax - as_) / np.linalg.norm(ax) < 0.05
+    assert not np.array_equal(s, x)
+
+
+def test_surrogate_test_rejects_for_henon_not_for_linear_noise():
+    r = surrogate_test(ts.henon_series(1500), n_surrogates=19, seed=1)
+    assert r.rejected and r.rank == 0 and r.p_value == pytest.approx(0.05)
+    rng = np.random.default_rng(2)
+    n = 2000
+    e, ar = rng.standard_normal(n), np.zeros(n)
+    for i in range(2, n):        # linear stochastic oscillator: the IAAFT null is true
+        ar[i] = 1.9 * 0.98 * np.cos(0.1) * ar[i - 1] - 0.98 ** 2 * ar[i - 2] + e[i]
+    r2 = surrogate_test(ar, n_surrogates=19, seed=1)
+    assert not r2.rejected
+    assert prediction_error(ts.henon_series(1500), dim=2, delay=1) < 0.1
+
+
+def test_testsystems_follow_the_protocol():
+    for s in (ts.LorenzSystem(), ts.DampedOscillator(), ts.MathieuOscillator(), ts.HenonMap(), ts.LogisticMap()):
+        assert isinstance(s, DynamicalSystem)
+
+
+def test_benettin_lorenz_within_2_percent():
+    r = benettin_lle(ts.LorenzSystem(h=0.005), renorm_interval=0.1, t_total=1000.0, t_transient=20.0, seed=0)
+    assert abs(r.exponent / ts.LORENZ_LLE - 1) < 0.02
+    assert r.running.size == r.times.size == r.log_stretch.size == 10000
+    assert r.running[-1] == r.exponent
+
+
+@pytest.mark.parametrize("zeta", [0.02, 0.1, 0.5])
+def test_benettin_damped_oscillator_within_2_percent(zeta):
+    wn = 2 * np.pi * 1.5
+    r = benettin_lle(ts.DampedOscillator(wn, zeta), renorm_interval=0.05, t_total=20.0)
+    assert r.exponent == pytest.approx(-zeta * wn, rel=0.02)
+    assert r.used_weights
+
+
+def test_benettin_uses_the_admissible_perturbation_space():
+    r = benettin_lle(ts.MathieuOscillator(zeta=0.02), renorm_interval=0.1, t_total=100.0)
+    assert r.used_basis
+    assert r.exponent == pytest.approx(-0.02 * 2 * np.pi, rel=0.02)
+
+
+def test_benettin_maps():
+    r = benettin_lle(ts.HenonMap(), renorm_interval=1, n_renorm=20000, t_transient=100)
+    assert r.exponent == pytest.approx(ts.HENON_LLE, rel=0.01)
+    r = benettin_lle(ts.LogisticMap(), d0=1e-9, renorm_interval=1, n_renorm=20000, t_transient=100)
+    assert r.exponent == pytest.approx(math.log(2), rel=0.01)
+    assert r.to_dict()["exponent"] == r.exponent

@@ -1,0 +1,149 @@
+"""Rosenstein's estimator: known answers at Rosenstein's data lengths, the verdict on regular
+signals, the multichannel embedding, neighbour search exactness and memory, clear errors."""
+
+import math
+import tracemalloc
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from flexchaos.analysis import testsystems as ts
+from flexchaos.analysis.embedding import delay_embed, nearest_neighbours
+from flexchaos.analysis.rosenstein import lyapunov_rosenstein
+from flexchaos.errors import InputError
+
+
+def test_logistic_map_ln2_within_10_percent():
+    r = lyapunov_rosenstein(ts.logistic_series(500, x0=0.2345), 1.0)
+    assert r.exponential_divergence
+    assert abs(r.mle / math.log(2) - 1) < 0.10
+    assert r.delay == 1 and r.n_points == 500
+
+
+def test_henon_map_within_10_percent():
+    r = lyapunov_rosenstein(ts.henon_series(500), 1.0)
+    assert r.exponential_divergence
+    assert abs(r.mle / ts.HENON_LLE - 1) < 0.10
+    assert r.embedding_dimension == 2
+
+
+def test_lorenz_within_15_percent_mean_of_realisations():
+    # One 50 s record scatters by ~12 % (docs/analysis.md); the accuracy goal is for the estimator,
+    # so test the mean of 5 independent records of Rosenstein's length (N = 5000, dt = 0.01).
+    est = [lyapunov_rosenstein(ts.lorenz_series(5000, 0.01, x0=(1 + 0.5 * s, 1, 1)), 0.01)
+           for s in range(5)]
+    assert all(r.exponential_divergence for r in est)
+    mean = np.mean([r.mle for r in est])
+    assert abs(mean / ts.LORENZ_LLE - 1) < 0.15
+
+
+def test_lorenz_three_channel_combined_embedding():
+    xyz = ts.lorenz_series(5000, 0.01, full=True)
+    r = lyapunov_rosenstein(xyz, 0.01)
+    assert r.n_channels == 3
+    assert r.exponential_divergence
+    assert abs(r.mle / ts.LORENZ_LLE - 1) < 0.15
+
+
+N, DT = 5000, 0.01
+_rng = np.random.default_rng(7)
+REGULAR = {
+    "periodic (exact repeat)": ts.periodic_series(N, DT, (1.0, 3.0), (1.0, 0.5)),
+    "periodic (incommensurate with dt)": ts.periodic_series(N, DT, (1.013,)),
+    "quasi-periodic": ts.quasiperiodic_series(N, DT),
+    "damped driven linear oscillator": ts.damped_driven_oscillator_series(N, DT, x0=(5.0, 0.0)),
+    "linear time-varying (Mathieu, stable)": ts.mathieu_series(N, DT),
+    "forced damped Mathieu": ts.mathieu_series(N, DT, zeta=0.01, forcing=20.0),
+    "periodic + 2 % noise": ts.periodic_series(N, DT, (1.0,)) + 0.02 * _rng.standard_normal(N),
+    "quasi-periodic + 5 % noise": ts.quasiperiodic_series(N, DT) + 0.05 * _rng.standard_normal(N),
+}
+
+
+@pytest.mark.parametrize("name", list(REGULAR))
+def test_regular_signals_are_not_divergent(name):
+    r = lyapunov_rosenstein(REGULAR[name], DT)
+    assert r.exponential_divergence is False, (name, r.mle, r.divergence_rise, r.r2)
+    assert r.divergence_rise < 1.0 or r.r2 < 0.9
+    assert any("no exponential divergence" in n or "no usable" in n for n in r.notes)
+
+
+def test_regular_signal_can_still_have_positive_slope():
+    """The paper's number alone would mislead: a positive slope, but no divergence."""
+    r = lyapunov_rosenstein(REGULAR["damped driven linear oscillator"], DT)
+    assert r.mle > 0.1 and not r.exponential_divergence
+
+
+def test_result_is_complete_and_json_serialisable():
+    import json
+    r = lyapunov_rosenstein(ts.henon_series(500), 1.0)
+    d = json.loads(json.dumps(r.to_dict()))
+    for key in ("mle", "exponential_divergence", "delay", "embedding_dimension", "mean_period",
+                "fit_range", "r2", "divergence_rise", "n_points", "times", "divergence", "parameters"):
+        assert key in d
+    assert len(d["times"]) == len(d["divergence"]) == r.max_steps + 1
+    i0, i1 = r.fit_steps
+    assert d["fit_range"] == pytest.approx([i0 * 1.0, i1 * 1.0])
+
+
+def test_exponent_is_per_second():
+    x = ts.henon_series(500)
+    a = lyapunov_rosenstein(x, 1.0, delay=1, dim=2)
+    b = lyapunov_rosenstein(x, 0.5, delay=1, dim=2)
+    assert b.mle == pytest.approx(2 * a.mle)
+    assert b.mean_period == pytest.approx(0.5 * a.mean_period)
+
+
+def test_dataset_input_and_channels():
+    x = ts.lorenz_series(3000, 0.01, full=True)
+    t = np.arange(3000) * 0.01
+    ds = xr.Dataset({c: ("time", x[:, k]) for k, c in enumerate(("x", "y", "rz"))}, coords={"time": t})
+    r1 = lyapunov_rosenstein(ds, channels="x")
+    r2 = lyapunov_rosenstein(x[:, 0], 0.01)
+    assert r1.mle == r2.mle and r1.dt == pytest.approx(0.01)
+    r3 = lyapunov_rosenstein(ds, channels=["x", "y", "rz"])
+    assert r3.n_channels == 3
+    with pytest.raises(InputError, match="available"):
+        lyapunov_rosenstein(ds, channels="q")
+
+
+def test_user_fit_range_and_overrides():
+    r = lyapunov_rosenstein(ts.logistic_series(500, x0=0.31), 1.0, delay=1, dim=2, fit_range=(0, 5))
+    assert r.fit_steps == (0, 5)
+    assert r.delay == 1 and r.embedding_dimension == 2
+
+
+def test_neighbour_search_is_exact_against_brute_force():
+    rng = np.random.default_rng(3)
+    x = np.cumsum(rng.standard_normal(400))    # strongly correlated: many temporal neighbours
+    y = delay_embed(x, 3, 2)
+    w = 25
+    idx, dist = nearest_neighbours(y, w, k0=2)
+    d = np.linalg.norm(y[:, None] - y[None], axis=2)
+    j = np.arange(len(y))
+    d[np.abs(j[:, None] - j[None]) <= w] = np.inf
+    assert np.all(np.abs(idx - j) > w)
+    np.testing.assert_allclose(dist, d.min(axis=1))
+
+
+def test_memory_is_linear_not_quadratic():
+    x = ts.lorenz_series(20000, 0.01)
+    tracemalloc.start()
+    lyapunov_rosenstein(x, 0.01)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert peak < 100e6   # an N x N float matrix would be 3.2 GB
+
+
+def test_too_short_series_says_how_many_points_are_needed():
+    with pytest.raises(InputError, match=r"needs at least \d+ points"):
+        lyapunov_rosenstein(ts.lorenz_series(200, 0.01), 0.01, delay=17, dim=3, max_steps=100)
+
+
+def test_nan_is_reported_with_position():
+    x = ts.henon_series(500)
+    x[123] = np.nan
+    with pytest.raises(InputError, match="index 123"):
+        lyapunov_rosenstein(x, 1.0)
+    with pytest.raises(ValueError):          # also a ValueError for library users
+        lyapunov_rosenstein(x, 1.0)
