@@ -182,3 +182,54 @@ def test_cholesky_kernel():
     kernels.cho_solve(L, b, x)
     assert np.allclose(spd @ x, b)
     assert not kernels.cholesky(-np.eye(3))
+
+
+@pytest.fixture(scope="module")
+def frozen_decay_rate(robot):
+    """−ζ1·ω1 of the frozen structure, averaged over poses along the trajectory."""
+    from flexchaos.models.motion import plan_motion
+    sim = create("fe", robot)
+    rm = plan_motion(robot, np.linspace(0, 4, 9)[:-1])
+    rates = []
+    for k in range(rm.t.size):
+        md = sim.modes(list(rm.joints.theta[k, :5]), n=1)
+        rates.append(-float(md.damping_ratio[0]) * 2 * np.pi * float(md.frequency_hz[0]))
+    return float(np.mean(rates))
+
+
+def _late_rate(res):
+    half = len(res.log_stretch) // 2
+    return res.log_stretch[half:].sum() / (res.renorm_interval * (len(res.log_stretch) - half))
+
+
+def test_model_based_lle_is_the_least_damped_mode(fe_robot, frozen_decay_rate):
+    """Eq. (23) is linear in U: nearby trajectories converge at the slowest modal decay rate."""
+    from flexchaos.analysis import benettin_lle
+    res = benettin_lle(fe_robot.dynamical_system(t_end=36.0, dt=1e-3), renorm_interval=0.5,
+                       t_total=30.0, t_transient=5.0)
+    assert _late_rate(res) == pytest.approx(frozen_decay_rate, rel=0.02)
+    assert res.exponent < 0
+
+
+def test_model_based_lle_at_paper_step_is_numerical(fe_robot):
+    """At dt = 0.01 s average-acceleration Newmark (A- but not L-stable) lets the stiff,
+    heavily damped axial modes ring at Nyquist almost undamped: the twin-trajectory exponent
+    is then set by the integrator (≈ −4/(h²|λ|)), not by the structure."""
+    from flexchaos.analysis import benettin_lle
+    res = benettin_lle(fe_robot.dynamical_system(t_end=36.0, dt=0.01), renorm_interval=0.5,
+                       t_total=30.0, t_transient=5.0)
+    assert -0.1 < _late_rate(res) < 0
+
+
+def test_dynamical_system_state_carries_time(fe_robot):
+    s = fe_robot.dynamical_system(t_end=1.0)
+    x0 = s.get_state()
+    s.advance(0.5)
+    x1 = s.get_state()
+    assert x1[-1] == pytest.approx(0.5)
+    s.set_state(x0)
+    assert s.time == 0.0
+    s.advance(0.5)
+    assert np.array_equal(s.get_state(), x1)          # deterministic replay
+    with pytest.raises(SimulationError):
+        s.advance(1.0)

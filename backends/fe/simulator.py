@@ -187,6 +187,10 @@ class FESimulator(Simulator):
         U, V, A, info = self.integrate(settings, phi, phid, acc, progress=progress)
         return self.response(settings, motion, U, V, A, info)
 
+    def dynamical_system(self, *, radius=None, omega=None, t_end=None, dt=None, method=None):
+        from .system import FESystem
+        return FESystem(self, self.run_settings(radius=radius, omega=omega, t_end=t_end, dt=dt, method=method))
+
     def response(self, settings, motion, U, V, A, info) -> xr.Dataset:
         dx, dy, dr = self.tool_dofs
 
