@@ -52,14 +52,28 @@ def _serial_drivers(model: RobotModel, jm_theta, jm_dtheta, jm_ddtheta):
     return np.stack(vals, 1), np.stack(rates, 1), np.stack(accs, 1)
 
 
+PHASE_SAMPLES = 4096     # samples per revolution of the phase table (interpolation error ~1e-12 m)
+
+
 def plan_motion(model: RobotModel, t, *, radius: float | None = None, omega: float | None = None,
-                linkage: Linkage | None = None) -> RigidMotion:
-    """The rigid motion along the model's trajectory (optionally with another radius/omega)."""
+                linkage: Linkage | None = None, exact: bool | None = None) -> RigidMotion:
+    """The rigid motion along the model's trajectory (optionally with another radius/omega).
+
+    Circle trajectories are periodic and depend on ω only through the phase ωt (θ̇ ∝ ω, θ̈ ∝ ω²;
+    the feedback of Eq. (6) acts only on the round-off of the Newton-corrected positions). Runs
+    longer than one revolution's table (``exact=None``) therefore solve one revolution on a
+    phase grid of ``PHASE_SAMPLES`` points and interpolate it periodically (cubic splines of
+    the exact samples of positions, rates and accelerations); ``exact=True`` solves at every
+    time instead."""
     t = np.asarray(t, float)
     lk = linkage or Linkage(model)
     traj = model.trajectory
     if traj is None:
         raise KinematicsError(f"model {model.name!r} defines no trajectory")
+    if isinstance(traj, CircleTrajectory) and (exact is False or (exact is None and t.size > PHASE_SAMPLES)):
+        R = traj.radius if radius is None else float(radius)
+        w = traj.omega if omega is None else float(omega)
+        return _phase_table(model, R, lk).at(t, w)
     if isinstance(traj, CircleTrajectory):
         arm = SerialArm(model)
         p, dp, ddp = circle_path(traj, t, radius, omega)
@@ -84,6 +98,55 @@ def plan_motion(model: RobotModel, t, *, radius: float | None = None, omega: flo
                     "omega": traj.omega if omega is None else omega}
         return RigidMotion(t, bodies, lk.motor_names, ang, rate, acc, None, settings)
     raise KinematicsError(f"unsupported trajectory type {type(traj).__name__}")
+
+
+class _PhaseTable:
+    """One revolution of a circle trajectory at ω = 1, sampled on a periodic phase grid."""
+
+    def __init__(self, model, radius, lk):
+        from scipy.interpolate import CubicSpline
+        n = PHASE_SAMPLES
+        phase = np.linspace(0.0, 2 * np.pi, n + 1)
+        m1 = plan_motion(model, phase, radius=radius, omega=1.0, linkage=lk, exact=True)
+        self.model, self.lk, self.radius = model, lk, radius
+        self.names = m1.motor_names
+
+        def spline(y):
+            y = np.array(y, float)
+            y[-1] = y[0]               # periodic: the motion returns to its start after one revolution
+            return CubicSpline(phase, y, axis=0, bc_type="periodic")
+
+        jm, L = m1.joints, m1.linkage
+        self.s = {k: spline(v) for k, v in dict(
+            q=L.q, qd=L.qd, qdd=L.qdd, th=jm.theta, dth=jm.dtheta, ddth=jm.ddtheta, wrist=jm.wrist,
+            ma=m1.motor_angle, mr=m1.motor_rate, mc=m1.motor_acc).items()}
+        self.closure = float(max(np.abs(L.q[-1] - L.q[0]).max(), np.abs(jm.theta[-1] - jm.theta[0]).max()))
+        if self.closure > 1e-9:
+            raise KinematicsError(f"the circle trajectory does not return to its start pose after one revolution "
+                                  f"(difference {self.closure:.3g})")
+
+    def at(self, t, w) -> RigidMotion:
+        ph = np.mod(w * t, 2 * np.pi)
+        s = self.s
+        bodies = LinkageMotion(self.lk, t, s["q"](ph), w * s["qd"](ph), w * w * s["qdd"](ph))
+        traj = self.model.trajectory
+        p, _, _ = circle_path(traj, t, self.radius, w)
+        jm = JointMotion(t, s["th"](ph), w * s["dth"](ph), w * w * s["ddth"](ph), s["wrist"](ph), p)
+        settings = {"trajectory": "circle", "radius": self.radius, "omega": w,
+                    "kinematics": f"phase table, {PHASE_SAMPLES} samples per revolution"}
+        return RigidMotion(t, bodies, self.names, s["ma"](ph), w * s["mr"](ph), w * w * s["mc"](ph), jm, settings)
+
+
+_TABLES: dict = {}
+
+
+def _phase_table(model, radius, lk) -> _PhaseTable:
+    key = (model.hash, float(radius))
+    if key not in _TABLES:
+        if len(_TABLES) > 32:
+            _TABLES.clear()
+        _TABLES[key] = _PhaseTable(model, radius, lk)
+    return _TABLES[key]
 
 
 def resolve_pose(model: RobotModel, pose) -> Pose:

@@ -97,3 +97,18 @@ def test_linkage_bodies(robot):
     lk = Linkage(robot)
     assert lk.n_bodies == 6      # cranks, pull rod, rear arm, auxiliary rod, bell crank + forearm + wrist
     assert lk.nq == 18
+
+
+def test_phase_table_equals_exact_solution(robot):
+    t = np.arange(0, 5.0, 0.01)
+    ex = plan_motion(robot, t, exact=True)
+    tb = plan_motion(robot, t, exact=False, omega=robot.trajectory.omega)
+    assert np.abs(ex.linkage.q - tb.linkage.q).max() < 1e-11
+    assert np.abs(ex.linkage.qdd - tb.linkage.qdd).max() < 1e-9
+    assert np.abs(ex.motor_angle - tb.motor_angle).max() < 1e-11
+    # another omega: rates scale with omega, accelerations with omega^2
+    w = 2.0
+    ex2 = plan_motion(robot, t, omega=w, exact=True)
+    tb2 = plan_motion(robot, t, omega=w, exact=False)
+    assert np.abs(ex2.linkage.qd - tb2.linkage.qd).max() < 1e-11
+    assert np.abs(ex2.linkage.qdd - tb2.linkage.qdd).max() < 1e-9
