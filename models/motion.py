@@ -61,7 +61,7 @@ def plan_motion(model: RobotModel, t, *, radius: float | None = None, omega: flo
 
     Circle trajectories are periodic and depend on ω only through the phase ωt (θ̇ ∝ ω, θ̈ ∝ ω²;
     the feedback of Eq. (6) acts only on the round-off of the Newton-corrected positions). Runs
-    longer than one revolution's table (``exact=None``) therefore solve one revolution on a
+    of more than PHASE_SAMPLES/4 samples (``exact=None``) therefore solve one revolution on a
     phase grid of ``PHASE_SAMPLES`` points and interpolate it periodically (cubic splines of
     the exact samples of positions, rates and accelerations); ``exact=True`` solves at every
     time instead."""
@@ -70,7 +70,7 @@ def plan_motion(model: RobotModel, t, *, radius: float | None = None, omega: flo
     traj = model.trajectory
     if traj is None:
         raise KinematicsError(f"model {model.name!r} defines no trajectory")
-    if isinstance(traj, CircleTrajectory) and (exact is False or (exact is None and t.size > PHASE_SAMPLES)):
+    if isinstance(traj, CircleTrajectory) and (exact is False or (exact is None and t.size > PHASE_SAMPLES // 4)):
         R = traj.radius if radius is None else float(radius)
         w = traj.omega if omega is None else float(omega)
         return _phase_table(model, R, lk).at(t, w)

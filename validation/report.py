@@ -1,15 +1,23 @@
-"""``flexchaos report``: run backends on a model and write data, figures and a summary.
+"""``flexchaos report``: every installed backend on one model -> data, figures, checks, verdict.
 
-This first version runs the requested backends at the test pose (modes) and along the paper's
-trajectory (Newmark at the paper's settings), and writes ``<backend>_response.nc``,
-``<backend>_modes.nc``, figures of the wrist's elastic x, y, rz time histories and amplitude
-spectra, ``summary.json`` and ``report.md``."""
+Parts (each timed, progress on stderr): modes at the test pose; f1 along the trajectory vs R and
+ω (Fig. 5); the response at the paper's settings (Figs. 6-8); phase portraits and Poincaré maps
+(Figs. 9-10); Rosenstein exponents (Fig. 11); a bifurcation diagram over the excitation
+frequency (Fig. 12); exponents vs R and ω (Figs. 13-14); and beside the paper's indicators the
+model-based exponent (Benettin), the 0-1 test and a surrogate test. Sweeps go through
+``analysis.run_sweep`` (``jobs``/``scheduler``; resumable: each point is kept in
+``DIR/sweeps/``). Output: ``index.html`` (self-contained), ``report.md``, ``summary.json``,
+NetCDF files and ``figures/*.png``."""
 
 from __future__ import annotations
 
+import base64
+import functools
+import html
 import json
 import sys
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -17,106 +25,561 @@ import numpy as np
 from ..backends import create, unavailable_reason
 from ..errors import FlexchaosError
 from ..models import load_model
-from ..results import save
+from ..models.loader import resolve
+from ..results import package_versions, save
+from . import tasks
+from .tolerances import check
+
+PAPER_MLE = {"x": 0.4036, "y": 0.1910, "rz": 0.1755, "combined": 0.3058}
+CHANNELS = ("x", "y", "rz")
+
+
+@dataclass(frozen=True)
+class Preset:
+    t_end: float                         # main run [s]
+    t_transient: float                   # dropped before chaos indicators [s]
+    radii: tuple                         # Fig. 5a / 13
+    omegas: tuple                        # Fig. 5b / 14
+    n_poses: int                         # poses per revolution for the mean f1
+    bif_freqs: tuple                     # Fig. 12 [Hz]
+    bif_periods: int                     # periods simulated per bifurcation point
+    bif_transient_periods: int
+    benettin: dict = field(default_factory=dict)
+    sweep_backends: tuple = ("fe",)      # backends that run the sweeps (others: main run only)
+    n_surrogates: int = 19
+
 
 PRESETS = {
-    "quick": {"t_end": 40.0},
-    "paper": {"t_end": 40.0},
+    "quick": Preset(t_end=40.0, t_transient=10.0, radii=(0.02, 0.05, 0.08, 0.11), omegas=(0.5, 1.0, 1.5708, 2.0, 3.0),
+                    n_poses=8, bif_freqs=tuple(np.round(np.linspace(0.02, 0.16, 8), 4)), bif_periods=30,
+                    bif_transient_periods=10, benettin={"dt": 1e-3, "t_transient": 5.0, "t_total": 20.0,
+                                                        "renorm_interval": 0.5}),
+    "paper": Preset(t_end=200.0, t_transient=20.0, radii=tuple(np.round(np.linspace(0.01, 0.13, 9), 4)),
+                    omegas=tuple(np.round(np.linspace(0.25, 3.0, 12), 4)), n_poses=16,
+                    bif_freqs=tuple(np.round(np.linspace(0.005, 0.16, 32), 4)), bif_periods=60,
+                    bif_transient_periods=20, benettin={"dt": 1e-3, "t_transient": 5.0, "t_total": 60.0,
+                                                        "renorm_interval": 0.5},
+                    sweep_backends=("fe", "exudyn", "mujoco"), n_surrogates=39),
+    # a tiny run of every part, for the tests
+    "smoke": Preset(t_end=8.0, t_transient=2.0, radii=(0.03, 0.05), omegas=(1.0, 1.5708), n_poses=3,
+                    bif_freqs=(0.1, 0.16), bif_periods=4, bif_transient_periods=1,
+                    benettin={"dt": 1e-3, "t_transient": 1.0, "t_total": 4.0, "renorm_interval": 0.5}, n_surrogates=9),
 }
 
 
 def _say(msg):
-    print(msg, file=sys.stderr, flush=True)
+    print(f"[report] {msg}", file=sys.stderr, flush=True)
 
 
-def _figures(ds, out: Path, backend: str):
+class _Timer:
+    def __init__(self, store, name):
+        self.store, self.name = store, name
+
+    def __enter__(self):
+        _say(f"{self.name} ...")
+        self.t0 = time.perf_counter()
+
+    def __exit__(self, *exc):
+        dt = time.perf_counter() - self.t0
+        self.store[self.name] = self.store.get(self.name, 0.0) + dt
+        if exc[0] is None:
+            _say(f"{self.name}: {dt:.1f} s")
+
+
+def _fig():
     import matplotlib
     matplotlib.use("Agg")
     from matplotlib.figure import Figure
-
-    out.mkdir(parents=True, exist_ok=True)
-    t = ds.time.values
-    paths = []
-    units = {"x": "m", "y": "m", "rz": "rad"}
-    fig = Figure(figsize=(9, 7), layout="constrained")
-    axes = fig.subplots(3, 2)
-    for row, v in enumerate(("x", "y", "rz")):
-        y = ds[v].values
-        axes[row, 0].plot(t, y, lw=0.8)
-        axes[row, 0].set_xlabel("t [s]")
-        axes[row, 0].set_ylabel(f"{v} [{units[v]}]")
-        yy = (y - y.mean()) * np.hanning(y.size)
-        amp = 2 * np.abs(np.fft.rfft(yy)) / np.hanning(y.size).sum()
-        f = np.fft.rfftfreq(y.size, t[1] - t[0])
-        axes[row, 1].semilogy(f[1:], amp[1:], lw=0.8)
-        axes[row, 1].set_xlabel("f [Hz]")
-        axes[row, 1].set_ylabel(f"|{v}| [{units[v]}]")
-    fig.suptitle(f"{backend}: wrist elastic response (R = {json.loads(ds.attrs['settings']).get('radius')} m)")
-    p = out / f"{backend}_response.png"
-    fig.savefig(p, dpi=110)
-    paths.append(p)
-    return paths
+    return Figure
 
 
-def run_report(model="controllable_robot", backends=("fe",), preset="quick", out="out/report") -> dict:
+def run_report(model="controllable_robot", backends=("fe", "exudyn", "mujoco"), preset="quick", out="out/report",
+               jobs: int = 1, scheduler=None) -> dict:
     if preset not in PRESETS:
         raise FlexchaosError(f"unknown preset {preset!r} (choose from {', '.join(PRESETS)})")
+    P = PRESETS[preset]
     out = Path(out)
     try:
-        out.mkdir(parents=True, exist_ok=True)
+        (out / "figures").mkdir(parents=True, exist_ok=True)
+        probe = out / ".write-test"
+        probe.write_text("")
+        probe.unlink()
     except OSError as exc:
-        raise FlexchaosError(f"cannot create the output folder {out}: {exc.strerror or exc}") from None
+        raise FlexchaosError(f"cannot write to the output folder {out}: {exc.strerror or exc}") from None
     m = load_model(model)
+    model_ref = str(resolve(model)) if not hasattr(model, "hash") else m.name
     t_start = time.perf_counter()
-    summary = {"model": m.name, "model_hash": m.hash, "preset": preset, "backends": {}, "skipped": {}, "checks": []}
+    walls: dict = {}
+    S = {"model": m.name, "model_hash": m.hash, "preset": preset, "preset_settings": _jsonable(P.__dict__),
+         "paper": {"f1_computed_hz": m.test_pose.computed_hz, "f1_measured_hz": m.test_pose.measured_hz,
+                   "mle_rosenstein": PAPER_MLE}, "backends": {}, "skipped": {}, "checks": [], "wall_s_parts": walls}
+    figs: dict = {}
+    sims, responses = {}, {}
     for name in backends:
         why = unavailable_reason(name)
         if why:
-            _say(f"[report] skipping {name}: {why}")
-            summary["skipped"][name] = why
+            _say(f"skipping {name}: {why}")
+            S["skipped"][name] = why
             continue
+        with _Timer(walls, f"{name}: build"):
+            sims[name] = create(name, m)
+        S["backends"][name] = {}
+    if not sims:
+        raise FlexchaosError("no backend could run: " + "; ".join(f"{k}: {v}" for k, v in S["skipped"].items()))
+
+    # 1. modes at the test pose
+    for name, sim in sims.items():
         t0 = time.perf_counter()
-        _say(f"[report] {name}: building")
-        sim = create(name, m)
-        _say(f"[report] {name}: modes at the test pose")
-        md = sim.modes(n=6)
+        with _Timer(walls, f"{name}: modes"):
+            md = sim.modes(n=6)
         save(md, out / f"{name}_modes.nc")
-        _say(f"[report] {name}: simulating along the trajectory")
-        ds = sim.simulate(t_end=PRESETS[preset]["t_end"], progress=True)
-        save(ds, out / f"{name}_response.nc")
-        figs = _figures(ds, out / "figures", name)
         f = [float(v) for v in md.frequency_hz.values]
-        rec = {"f1_test_pose_hz": f[0], "frequencies_hz": f,
-               "rms": {v: float(np.sqrt((ds[v] ** 2).mean())) for v in ("x", "y", "rz")},
-               "n_dof": json.loads(ds.attrs["settings"]).get("n_dof"),
-               "wall_s": time.perf_counter() - t0,
-               "figures": [str(p.relative_to(out)) for p in figs]}
-        summary["backends"][name] = rec
-        ref = m.test_pose.computed_hz
-        if ref:
-            summary["checks"].append({"name": "f1 at the test pose vs the paper's computed value", "backend": name,
-                                      "value": f[0], "reference": ref, "tolerance": 0.005,
-                                      "passed": abs(f[0] / ref - 1) <= 0.005})
-        _say(f"[report] {name}: f1 = {f[0]:.4f} Hz, done in {rec['wall_s']:.1f} s")
-    summary["wall_s"] = time.perf_counter() - t_start
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
-    _write_md(summary, out / "report.md")
-    _say(f"[report] written to {out} in {summary['wall_s']:.1f} s")
-    return summary
+        B = S["backends"][name]
+        B["f1_test_pose_hz"], B["frequencies_hz"] = f[0], f
+        B["wall_s"] = time.perf_counter() - t0
+        S["checks"].append(check("f1 at the test pose vs the paper's computed 6.84 Hz", name, f[0],
+                                 m.test_pose.computed_hz, "f1_paper_computed"))
+        S["checks"].append(check("f1 at the test pose vs the paper's measured 6.836 Hz", name, f[0],
+                                 m.test_pose.measured_hz, "f1_paper_measured"))
+    if "fe" in sims:
+        for name in sims:
+            if name != "fe":
+                S["checks"].append(check("f1 at the test pose vs fe", name, S["backends"][name]["f1_test_pose_hz"],
+                                         S["backends"]["fe"]["f1_test_pose_hz"], f"f1_vs_fe.{name}"))
+
+    # 2. the response at the paper's settings
+    for name, sim in sims.items():
+        t0 = time.perf_counter()
+        with _Timer(walls, f"{name}: response ({P.t_end:g} s)"):
+            ds = sim.simulate(t_end=P.t_end, progress=True)
+        ds.attrs["wall_s"] = time.perf_counter() - t0
+        save(ds, out / f"{name}_response.nc")
+        responses[name] = ds
+        S["backends"][name]["wall_s"] += time.perf_counter() - t0
+        S["backends"][name]["response"] = _response_summary(ds, P)
+    if "fe" in responses:
+        ref = S["backends"]["fe"]["response"]
+        for name in responses:
+            if name == "fe":
+                continue
+            r = S["backends"][name]["response"]
+            for v in ("x", "y"):
+                S["checks"].append(check(f"RMS of wrist {v} vs fe", name, r["rms"][v], ref["rms"][v], f"rms_vs_fe.{name}"))
+            S["checks"].append(check("dominant response frequency vs fe", name, r["dominant_hz"], ref["dominant_hz"],
+                                     f"dominant_frequency_vs_fe.{name}"))
+    figs["response"] = _fig_response(responses, out)
+    figs["phase"] = _fig_phase(responses, P, out)
+
+    # 3. chaos indicators on the main run
+    from ..analysis import benettin_lle, lyapunov_rosenstein, surrogate_test, zero_one_test
+    ros_all = {}
+    for name, ds in responses.items():
+        with _Timer(walls, f"{name}: Rosenstein, 0-1 test, surrogates"):
+            d = ds.sel(time=slice(P.t_transient, None))
+            ros = {}
+            for key, ch in (("x", "x"), ("y", "y"), ("rz", "rz"), ("combined", list(CHANNELS))):
+                ros[key] = lyapunov_rosenstein(d, channels=ch)
+            ros_all[name] = ros
+            B = S["backends"][name]
+            B["mle_rosenstein"] = {k: _f(r.mle) for k, r in ros.items()}
+            B["rosenstein"] = {k: _ros_summary(r) for k, r in ros.items()}
+            B["zero_one_K"] = {c: _f(zero_one_test(d, channel=c, seed=0, subsample=_zero_one_step(d[c].values)).K)
+                               for c in CHANNELS}
+            sur = surrogate_test(d, channel="x", null="iaaft", n_surrogates=P.n_surrogates, seed=0)
+            B["surrogate_x"] = {"p_value": sur.p_value, "rejected": bool(sur.rejected), "rank": int(sur.rank),
+                                "n_surrogates": sur.n_surrogates, "null": sur.null}
+    figs["divergence"] = _fig_divergence(ros_all, out)
+    for name, sim in sims.items():
+        with _Timer(walls, f"{name}: model-based exponent (Benettin)"):
+            b = P.benettin
+            try:
+                system = sim.dynamical_system(t_end=b["t_transient"] + b["t_total"] + 1.0, dt=b["dt"])
+                res = benettin_lle(system, renorm_interval=b["renorm_interval"], t_total=b["t_total"],
+                                   t_transient=b["t_transient"], seed=0)
+                half = len(res.log_stretch) // 2
+                late = float(res.log_stretch[half:].sum() / (res.renorm_interval * (len(res.log_stretch) - half)))
+                S["backends"][name]["mle_model"] = late
+                S["backends"][name]["benettin"] = {"exponent_all": res.exponent, "exponent_second_half": late,
+                                                   "stderr": res.stderr, **{k: v for k, v in b.items()}}
+            except NotImplementedError as exc:
+                S["backends"][name]["mle_model"] = None
+                S["backends"][name]["benettin"] = {"error": str(exc)}
+    if "fe" in sims and S["backends"]["fe"].get("mle_model") is not None:
+        decay = _modal_decay(sims["fe"])
+        S["backends"]["fe"]["modal_decay_rate"] = decay
+        S["checks"].append(check("model-based exponent vs −ζ1ω1 of the frozen structure", "fe",
+                                 S["backends"]["fe"]["mle_model"], decay, "model_lle_vs_modal_decay.fe"))
+
+    # 4. sweeps: f1 along the trajectory (Fig. 5), exponents vs R and ω (Figs. 13-14), bifurcation (Fig. 12)
+    sweep_names = [n for n in sims if n in P.sweep_backends]
+    base = {"model": model_ref, "model_hash": m.hash}
+    from ..analysis import run_sweep
+    sw = {}
+    for name in sweep_names:
+        sw[name] = {}
+        with _Timer(walls, f"{name}: f1 along the trajectory vs R"):
+            sw[name]["f1_R"] = run_sweep(tasks.f1_along_trajectory,
+                                         [{**base, "backend": name, "radius": float(R), "n_poses": P.n_poses}
+                                          for R in P.radii], out / "sweeps" / f"{name}_f1_R", jobs=jobs,
+                                         scheduler=scheduler, progress=True)
+        with _Timer(walls, f"{name}: exponents vs R"):
+            sw[name]["mle_R"] = run_sweep(tasks.chaos_indicators,
+                                          [{**base, "backend": name, "radius": float(R), "t_end": P.t_end,
+                                            "t_transient": P.t_transient} for R in P.radii],
+                                          out / "sweeps" / f"{name}_mle_R", jobs=jobs, scheduler=scheduler)
+        with _Timer(walls, f"{name}: exponents vs ω"):
+            sw[name]["mle_w"] = run_sweep(tasks.chaos_indicators,
+                                          [{**base, "backend": name, "omega": float(w), "t_end": P.t_end,
+                                            "t_transient": P.t_transient} for w in P.omegas],
+                                          out / "sweeps" / f"{name}_mle_w", jobs=jobs, scheduler=scheduler)
+        with _Timer(walls, f"{name}: bifurcation over the excitation frequency"):
+            sw[name]["bif"] = run_sweep(tasks.bifurcation_point,
+                                        [{**base, "backend": name, "frequency_hz": float(f), "periods": P.bif_periods,
+                                          "dt": m.solver.dt} for f in P.bif_freqs],
+                                        out / "sweeps" / f"{name}_bifurcation", jobs=jobs, scheduler=scheduler)
+        S["backends"][name]["sweeps"] = _sweep_summary(sw[name], P)
+    figs.update(_fig_sweeps(sw, P, out))
+
+    # 5. verdict, provenance, output
+    S["verdict"] = _verdict(S)
+    S["provenance"] = {"versions": package_versions("exudyn", "mujoco", "pin", "numba"),
+                       "model_hash": m.hash, "model": model_ref, "settings": {n: json.loads(ds.attrs["settings"])
+                                                                          for n, ds in responses.items()}}
+    S["wall_s"] = time.perf_counter() - t_start
+    (out / "summary.json").write_text(json.dumps(_jsonable(S), indent=2, allow_nan=False))
+    md = _markdown(S, figs)
+    (out / "report.md").write_text(md)
+    (out / "index.html").write_text(_html(S, figs, out))
+    _say(f"written to {out} in {S['wall_s']:.1f} s")
+    return S
 
 
-def _write_md(s, path):
-    lines = [f"# flexchaos report: {s['model']}", "", f"Model hash `{s['model_hash']}`, preset `{s['preset']}`.", ""]
-    for name, r in s["backends"].items():
-        lines += [f"## {name}", "", f"- f1 at the test pose: {r['f1_test_pose_hz']:.4f} Hz",
-                  f"- first modes: {', '.join(f'{v:.3f}' for v in r['frequencies_hz'])} Hz",
-                  f"- RMS of the wrist elastic response: x = {r['rms']['x']:.4g} m, y = {r['rms']['y']:.4g} m, "
-                  f"rz = {r['rms']['rz']:.4g} rad", f"- generalized coordinates: {r['n_dof']}",
-                  f"- wall time: {r['wall_s']:.1f} s", ""]
-        lines += [f"![{f}]({f})" for f in r["figures"]] + [""]
-    for name, why in s["skipped"].items():
-        lines += [f"- skipped {name}: {why}"]
-    lines += ["", "| check | backend | value | reference | tolerance | passed |", "|---|---|---|---|---|---|"]
-    for c in s["checks"]:
-        lines.append(f"| {c['name']} | {c['backend']} | {c['value']:.6g} | {c['reference']} | {c['tolerance']} | {c['passed']} |")
-    path.write_text("\n".join(lines) + "\n")
+# ---------------------------------------------------------------------------- helpers
+def _zero_one_step(x):
+    """The toolkit's suggested subsampling for flows, capped so that at least 500 points remain."""
+    from ..analysis.zero_one import suggest_subsampling
+    return int(max(1, min(suggest_subsampling(x), x.size // 500)))
+
+
+def _period_of_frequency(value):
+    return 1.0 / value
+
+
+def _f(x):
+    return None if x is None or not np.isfinite(x) else float(x)
+
+
+def _jsonable(o):
+    if isinstance(o, dict):
+        return {str(k): _jsonable(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_jsonable(v) for v in o]
+    if isinstance(o, np.ndarray):
+        return _jsonable(o.tolist())
+    if isinstance(o, (np.floating, float)):
+        return None if not np.isfinite(o) else float(o)
+    if isinstance(o, (np.integer,)):
+        return int(o)
+    if isinstance(o, np.bool_):
+        return bool(o)
+    return o
+
+
+def _response_summary(ds, P):
+    from ..analysis import amplitude_spectrum
+    d = ds.sel(time=slice(P.t_transient, None))
+    sp = amplitude_spectrum(ds["y"].values, float(ds.time[1] - ds.time[0]))
+    peaks = sp.peaks(3)
+    dom = float(peaks[0][0]) if len(peaks) else float("nan")
+    return {"rms": {v: float(np.sqrt(np.mean(ds[v].values ** 2))) for v in CHANNELS},
+            "rms_after_transient": {v: float(np.sqrt(np.mean(d[v].values ** 2))) for v in CHANNELS},
+            "std_after_transient": {v: float(np.std(d[v].values)) for v in CHANNELS},
+            "dominant_hz": dom, "peaks": [[float(a) for a in p[:2]] for p in peaks],
+            "wall_s": ds.attrs.get("wall_s")}
+
+
+def _ros_summary(r):
+    return {k: _f(v) if isinstance(v, float) else v for k, v in
+            {"mle": r.mle, "exponential_divergence": bool(r.exponential_divergence), "divergence_rise": r.divergence_rise,
+             "r2": r.r2, "fit_range": list(r.fit_range), "delay": r.delay, "embedding_dimension": r.embedding_dimension,
+             "mean_period": r.mean_period, "n_points": r.n_points}.items()}
+
+
+def _modal_decay(sim):
+    from ..models.motion import plan_motion
+    rm = plan_motion(sim.model, np.linspace(0, 2 * np.pi, 8, endpoint=False), omega=1.0, exact=True)
+    rates = []
+    for k in range(rm.t.size):
+        md = sim.modes(list(rm.joints.theta[k, :5]), n=1)
+        rates.append(-float(md.damping_ratio[0]) * 2 * np.pi * float(md.frequency_hz[0]))
+    return float(np.mean(rates))
+
+
+def _sweep_summary(sw, P):
+    from ..analysis import FailedPoint
+
+    def val(r, path):
+        if isinstance(r, FailedPoint):
+            return None
+        for p in path:
+            r = r[p]
+        return r
+
+    out = {"R": list(P.radii), "omega": list(P.omegas),
+           "f1_mean_vs_R": [val(r, ["f1_mean"]) for r in sw["f1_R"]]}
+    for key, res in (("R", sw["mle_R"]), ("omega", sw["mle_w"])):
+        out[f"mle_vs_{key}"] = {c: [val(r, [c, "mle"]) for r in res] for c in ("x", "y", "rz", "combined")}
+        out[f"divergent_vs_{key}"] = {c: [val(r, [c, "exponential_divergence"]) for r in res]
+                                      for c in ("x", "y", "rz", "combined")}
+    out["bifurcation"] = {"frequency_hz": list(P.bif_freqs),
+                          "spread": {ch: [None if isinstance(r, FailedPoint) else
+                                          float(np.ptp(np.asarray(r[ch])[P.bif_transient_periods:]))
+                                          for r in sw["bif"]] for ch in CHANNELS}}
+    return out
+
+
+def _verdict(S):
+    """One plain paragraph that follows from the indicators."""
+    parts = []
+    names = list(S["backends"])
+    pos = {n: [k for k, v in S["backends"][n].get("mle_rosenstein", {}).items() if v is not None and v > 0] for n in names}
+    div = {n: [k for k, r in S["backends"][n].get("rosenstein", {}).items() if r["exponential_divergence"]] for n in names}
+    model = {n: S["backends"][n].get("mle_model") for n in names}
+    K = {n: S["backends"][n].get("zero_one_K", {}) for n in names}
+    sur = {n: S["backends"][n].get("surrogate_x", {}) for n in names}
+    parts.append("The paper reports positive largest Lyapunov exponents (Rosenstein) in every direction "
+                 "(x 0.4036, y 0.1910, rz 0.1755, combined 0.3058) and reads them as chaos.")
+    for n in names:
+        mle = S["backends"][n].get("mle_rosenstein", {})
+        vals = ", ".join(f"{c} {_fmt(v, 3)}" for c, v in mle.items())
+        s = [f"On `{n}`, Rosenstein's slope after the transient is {vals} 1/s (positive for "
+             f"{', '.join(pos[n]) or 'no channel'})"]
+        s.append(f"the divergence curve shows exponential divergence (≥ 1 e-fold over a linear region) for "
+                 f"{', '.join(div[n]) or 'no channel'}")
+        mm = model[n]
+        s.append("the model-based exponent (two nearby trajectories) is " +
+                 (f"{mm:.3f} 1/s" if mm is not None else "not available"))
+        kk = ", ".join(f"{c} {v:.2f}" for c, v in K[n].items() if v is not None)
+        s.append(f"the 0-1 test gives K = {kk} (≈ 0 regular, ≈ 1 chaotic)")
+        if sur[n]:
+            s.append(f"and the surrogate test {'rejects' if sur[n]['rejected'] else 'does not reject'} a linear "
+                     f"Gaussian process for x (p = {sur[n]['p_value']:.2f}; a rejection says only that the series is "
+                     f"more predictable than such a process, as any deterministic periodic response is)")
+        parts.append("; ".join(s) + ".")
+    neg = [n for n in names if model[n] is not None and model[n] < 0]
+    any_div = any(div[n] for n in names)
+    regular_K = all(all(v is None or v < 0.5 for v in K[n].values()) for n in names)
+    if neg and not any_div and regular_K:
+        parts.append("The indicators that test the dynamics agree: nearby trajectories converge, there is no "
+                     "exponential divergence and the 0-1 test finds regular motion. Eq. (23) is linear in the "
+                     "elastic coordinates, so it cannot be chaotic; a positive Rosenstein slope on such a response "
+                     "is an artefact of fitting a line to a divergence curve that does not grow, not evidence of chaos.")
+    elif any_div or not regular_K:
+        parts.append("The indicators do not all agree (see the table); the channels flagged above need a longer run "
+                     "or a closer look before any claim of chaos is made.")
+    return " ".join(parts)
+
+
+# ---------------------------------------------------------------------------- figures
+def _save(fig, out, name):
+    p = out / "figures" / f"{name}.png"
+    fig.savefig(p, dpi=100)
+    return p
+
+
+def _fig_response(responses, out):
+    from ..analysis import amplitude_spectrum
+    Figure = _fig()
+    paths = []
+    units = {"x": "m", "y": "m", "rz": "rad"}
+    for v in CHANNELS:
+        fig = Figure(figsize=(10, 7), layout="constrained")
+        ax = fig.subplots(2, 2)
+        for name, ds in responses.items():
+            t = ds.time.values
+            ax[0, 0].plot(t, ds[v].values, lw=0.7, label=name)
+            ax[1, 0].plot(t, ds[f"v{v}"].values, lw=0.7, label=name)
+            ax[1, 1].plot(t, ds[f"a{v}"].values, lw=0.7, label=name)
+            sp = amplitude_spectrum(ds[v].values, float(t[1] - t[0]))
+            ax[0, 1].semilogy(sp.frequency[1:], sp.amplitude[1:], lw=0.7, label=name)
+        ax[0, 0].set(xlabel="t [s]", ylabel=f"{v} [{units[v]}]", title="elastic displacement")
+        ax[0, 1].set(xlabel="f [Hz]", ylabel="amplitude", title="amplitude spectrum")
+        ax[1, 0].set(xlabel="t [s]", ylabel=f"v{v} [{units[v]}/s]", title="elastic velocity")
+        ax[1, 1].set(xlabel="t [s]", ylabel=f"a{v} [{units[v]}/s²]", title="elastic acceleration")
+        ax[0, 0].legend()
+        fig.suptitle(f"Wrist, {v} direction (Figs. 6-8)")
+        paths.append(_save(fig, out, f"response_{v}"))
+    return paths
+
+
+def _fig_phase(responses, P, out):
+    from ..analysis import section_crossings, stroboscopic
+    Figure = _fig()
+    paths = []
+    for name, ds in responses.items():
+        fig = Figure(figsize=(12, 6), layout="constrained")
+        ax = fig.subplots(2, 4)
+        d = ds.sel(time=slice(P.t_transient, None))
+        t = d.time.values
+        omega = json.loads(ds.attrs["settings"]).get("omega")
+        comb = np.sqrt(d.x.values ** 2 + d.y.values ** 2)
+        vcomb = np.gradient(comb, t)
+        for k, (lab, x, v) in enumerate((("x", d.x.values, d.vx.values), ("y", d.y.values, d.vy.values),
+                                         ("rz", d.rz.values, d.vrz.values), ("combined |(x, y)|", comb, vcomb))):
+            ax[0, k].plot(x, v, lw=0.4)
+            ax[0, k].set(xlabel=lab, ylabel=f"d/dt {lab}", title=f"phase portrait: {lab}")
+            st = stroboscopic(t, np.c_[x, v], omega=omega) if omega else None
+            cr = section_crossings(t, v, 0.0, direction=-1, values=np.c_[x, v])
+            if len(cr):
+                ax[1, k].scatter(cr.values[:, 0], np.zeros(len(cr)) + 0, s=3, label="v = 0 crossings (x)")
+            if st is not None and len(st):
+                ax[1, k].scatter(st.values[:, 0], st.values[:, 1], s=12, color="C3", label="once per period T")
+            ax[1, k].set(xlabel=lab, ylabel=f"d/dt {lab}", title="Poincaré points")
+        ax[1, 0].legend(fontsize=7)
+        fig.suptitle(f"{name}: phase portraits and Poincaré maps after {P.t_transient:g} s (Figs. 9-10)")
+        paths.append(_save(fig, out, f"phase_{name}"))
+    return paths
+
+
+def _fig_divergence(ros_all, out):
+    from ..analysis.figures import divergence_plot
+    Figure = _fig()
+    paths = []
+    for name, ros in ros_all.items():
+        fig = Figure(figsize=(12, 3.5), layout="constrained")
+        ax = fig.subplots(1, 4)
+        for k, (key, r) in enumerate(ros.items()):
+            divergence_plot(r, ax=ax[k], title=f"{key}: slope {r.mle:.3g} 1/s (paper {PAPER_MLE[key]})")
+        fig.suptitle(f"{name}: Rosenstein divergence curves with the fit window (Fig. 11)")
+        paths.append(_save(fig, out, f"divergence_{name}"))
+    return paths
+
+
+def _fig_sweeps(sw, P, out):
+    from ..analysis import FailedPoint
+    Figure = _fig()
+    res = {}
+    if not sw:
+        return res
+    fig = Figure(figsize=(10, 3.5), layout="constrained")
+    ax = fig.subplots(1, 2)
+    for name, s in sw.items():
+        f = [None if isinstance(r, FailedPoint) else r["f1_mean"] for r in s["f1_R"]]
+        ax[0].plot(P.radii, f, "o-", label=name)
+        fm = [None if isinstance(r, FailedPoint) else r["f1_min"] for r in s["f1_R"]]
+        fx = [None if isinstance(r, FailedPoint) else r["f1_max"] for r in s["f1_R"]]
+        ax[0].fill_between(P.radii, fm, fx, alpha=0.2)
+        ax[1].plot(P.omegas, [f[list(P.radii).index(0.05)] if 0.05 in P.radii else f[0]] * len(P.omegas), "o-",
+                   label=f"{name} (frozen poses: independent of ω)")
+    ax[0].set(xlabel="R [m]", ylabel="f1 [Hz] (mean over one revolution)", title="Fig. 5a: f1 vs R (ω = 0.5π)")
+    ax[1].set(xlabel="ω [rad/s]", ylabel="f1 [Hz]", title="Fig. 5b: f1 vs ω (R = 0.05 m)")
+    ax[0].legend(); ax[1].legend(fontsize=7)
+    res["fig5"] = [_save(fig, out, "fig5_f1")]
+    for key, xs, lab in (("mle_R", P.radii, "R [m]"), ("mle_w", P.omegas, "ω [rad/s]")):
+        fig = Figure(figsize=(12, 3.5), layout="constrained")
+        ax = fig.subplots(1, 4)
+        for name, s in sw.items():
+            for k, c in enumerate(("x", "y", "rz", "combined")):
+                ys = [None if isinstance(r, FailedPoint) else r[c]["mle"] for r in s[key]]
+                dv = [False if isinstance(r, FailedPoint) else r[c]["exponential_divergence"] for r in s[key]]
+                ax[k].plot(xs, ys, "o-", label=f"{name} (Rosenstein slope)")
+                ax[k].scatter([x for x, d in zip(xs, dv) if d], [y for y, d in zip(ys, dv) if d], marker="*", s=80,
+                              color="C3", label="exponential divergence" if k == 0 else None)
+                ax[k].axhline(0, color="k", lw=0.5)
+                ax[k].set(xlabel=lab, ylabel="MLE [1/s]", title=c)
+        ax[0].legend(fontsize=7)
+        fig.suptitle("Fig. 13: MLE vs R" if key == "mle_R" else "Fig. 14: MLE vs ω")
+        res[key] = [_save(fig, out, f"fig{13 if key == 'mle_R' else 14}_{key}")]
+    paths = []
+    for name, s in sw.items():
+        fig = Figure(figsize=(12, 3.5), layout="constrained")
+        ax = fig.subplots(1, 3)
+        for k, ch in enumerate(CHANNELS):
+            for f, r in zip(P.bif_freqs, s["bif"]):
+                if isinstance(r, FailedPoint):
+                    ax[k].axvline(f, color="C3", lw=0.5)
+                    continue
+                y = np.asarray(r[ch])[P.bif_transient_periods:]
+                ax[k].scatter(np.full(y.size, f), y, s=6, color="k")
+            ax[k].set(xlabel="excitation frequency [Hz]", ylabel=f"{ch} once per period")
+        fig.suptitle(f"{name}: bifurcation diagram (Fig. 12): {P.bif_periods} periods per point, first "
+                     f"{P.bif_transient_periods} dropped; one point per frequency = period-1 motion")
+        paths.append(_save(fig, out, f"fig12_bifurcation_{name}"))
+    res["bif"] = paths
+    return res
+
+
+# ---------------------------------------------------------------------------- documents
+def _rows(S):
+    rows = []
+    for name, B in S["backends"].items():
+        r = B.get("response", {})
+        rows.append([name, f"{B['f1_test_pose_hz']:.4f}", ", ".join(f"{v:.2f}" for v in B["frequencies_hz"][:4]),
+                     *(f"{r['rms'][c]:.3e}" for c in CHANNELS), f"{r.get('dominant_hz', float('nan')):.3f}",
+                     *(_fmt(B.get("mle_rosenstein", {}).get(c)) for c in ("x", "y", "rz", "combined")),
+                     _fmt(B.get("mle_model")), ", ".join(_fmt(v, 2) for v in B.get("zero_one_K", {}).values()),
+                     f"{B.get('wall_s', 0):.1f}"])
+    return rows
+
+
+HEAD = ["backend", "f1 [Hz]", "modes [Hz]", "RMS x [m]", "RMS y [m]", "RMS rz [rad]", "dominant [Hz]",
+        "MLE x", "MLE y", "MLE rz", "MLE comb.", "model MLE", "0-1 K (x, y, rz)", "wall [s]"]
+
+
+def _fmt(v, n=4):
+    return "—" if v is None else f"{v:.{n}g}"
+
+
+def _markdown(S, figs):
+    L = [f"# flexchaos report: {S['model']}", "",
+         f"Model hash `{S['model_hash']}`, preset `{S['preset']}`, {S['wall_s']:.0f} s wall time. "
+         f"Paper: f1 = {S['paper']['f1_computed_hz']} Hz computed, {S['paper']['f1_measured_hz']} Hz measured; "
+         f"Rosenstein MLE x {PAPER_MLE['x']}, y {PAPER_MLE['y']}, rz {PAPER_MLE['rz']}, combined {PAPER_MLE['combined']}.",
+         "", "## Chaos: what the indicators say", "", S["verdict"], "", "## Headline numbers", "",
+         "| " + " | ".join(HEAD) + " |", "|" + "---|" * len(HEAD)]
+    L += ["| " + " | ".join(r) + " |" for r in _rows(S)]
+    for name, why in S["skipped"].items():
+        L.append(f"\nSkipped `{name}`: {why}")
+    L += ["", "## Checks", "", "| check | backend | value | reference | tolerance | passed |", "|---|---|---|---|---|---|"]
+    for c in S["checks"]:
+        L.append(f"| {c['name']} | {c['backend']} | {c['value']:.6g} | {c['reference']:.6g} | "
+                 f"{c['tolerance']:g} ({c['kind']}) | {'pass' if c['passed'] else '**FAIL**'} |")
+    L += ["", "## Figures", ""]
+    for group, paths in figs.items():
+        for p in paths:
+            rel = f"figures/{Path(p).name}"
+            L.append(f"![{Path(p).stem}]({rel})")
+    L += ["", "## Provenance", "", f"- versions: {json.dumps(S['provenance']['versions'])}",
+          f"- wall time per part [s]: " + ", ".join(f"{k} {v:.1f}" for k, v in S["wall_s_parts"].items())]
+    for n, s in S["provenance"]["settings"].items():
+        L.append(f"- `{n}` settings: `{json.dumps(s)}`")
+    return "\n".join(L) + "\n"
+
+
+def _html(S, figs, out):
+    def img(p):
+        data = base64.b64encode(Path(p).read_bytes()).decode()
+        return f'<figure><img alt="{html.escape(Path(p).stem)}" src="data:image/png;base64,{data}"></figure>'
+
+    rows = "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in r) + "</tr>" for r in _rows(S))
+    checks = "".join(
+        f"<tr class={'pass' if c['passed'] else 'fail'}><td>{html.escape(c['name'])}</td><td>{c['backend']}</td>"
+        f"<td>{c['value']:.6g}</td><td>{c['reference']:.6g}</td><td>{c['tolerance']:g} ({c['kind']})</td>"
+        f"<td>{'pass' if c['passed'] else 'FAIL'}</td></tr>" for c in S["checks"])
+    skipped = "".join(f"<p>Skipped <code>{html.escape(k)}</code>: {html.escape(v)}</p>" for k, v in S["skipped"].items())
+    figures = "".join(img(p) for paths in figs.values() for p in paths)
+    parts = ", ".join(f"{html.escape(k)} {v:.1f} s" for k, v in S["wall_s_parts"].items())
+    return f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>flexchaos report: {html.escape(S['model'])}</title>
+<style>body{{font-family:sans-serif;max-width:1250px;margin:2em auto;padding:0 1em}}
+table{{border-collapse:collapse;font-size:13px}}td,th{{border:1px solid #ccc;padding:3px 6px}}
+tr.fail td{{background:#fdd}}tr.pass td:last-child{{color:#060}}img{{max-width:100%}}</style></head>
+<body><h1>flexchaos report: {html.escape(S['model'])}</h1>
+<p>Model hash <code>{S['model_hash']}</code>, preset <code>{S['preset']}</code>, {S['wall_s']:.0f} s.</p>
+<h2>Chaos: what the indicators say</h2><p id="verdict">{html.escape(S['verdict'])}</p>
+<h2>Headline numbers</h2><table><tr>{''.join(f'<th>{h}</th>' for h in HEAD)}</tr>{rows}</table>{skipped}
+<h2>Checks</h2><table><tr><th>check</th><th>backend</th><th>value</th><th>reference</th><th>tolerance</th><th>result</th></tr>{checks}</table>
+<h2>Figures</h2>{figures}
+<h2>Provenance</h2><p>versions: <code>{html.escape(json.dumps(S['provenance']['versions']))}</code></p><p>wall time per part: {parts}</p>
+</body></html>
+"""

@@ -17,6 +17,7 @@ _COMMAND_MODULES = (
     "flexchaos.cli.model_cmds",     # modes, simulate, validate-model, calibrate, schema
     "flexchaos.cli.analysis_cmds",  # lyapunov, zero-one
     "flexchaos.cli.report_cmds",    # report
+    "flexchaos.cli.run_cmds",       # run CONFIG
 )
 
 

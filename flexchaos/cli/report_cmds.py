@@ -8,7 +8,8 @@ from .model_cmds import add_model_arg
 def cmd_report(args):
     from ..validation.report import run_report
     backends = [b.strip() for b in args.backends.split(",") if b.strip()]
-    summary = run_report(args.model, backends=backends, preset=args.preset, out=args.out)
+    summary = run_report(args.model, backends=backends, preset=args.preset, out=args.out, jobs=args.jobs,
+                         scheduler=args.scheduler)
     failed = [c for c in summary["checks"] if not c["passed"]]
     print(f"report: {args.out}/report.md ({len(summary['backends'])} backends, "
           f"{len(summary['checks']) - len(failed)}/{len(summary['checks'])} checks passed, "
@@ -22,4 +23,6 @@ def register(sub):
     p.add_argument("--backends", default="fe,exudyn,mujoco", help="comma-separated (default: all; missing ones are skipped)")
     p.add_argument("--preset", default="quick", help="quick | paper")
     p.add_argument("--out", default="out/report", help="output folder (default out/report)")
+    p.add_argument("--jobs", type=int, default=1, help="local worker processes for the sweeps (default 1)")
+    p.add_argument("--scheduler", help="dask scheduler address (tcp://...) for the sweeps")
     p.set_defaults(func=cmd_report)

@@ -1,0 +1,106 @@
+"""The report (smoke preset, fe only), the tolerance table and run configs."""
+
+import json
+from html.parser import HTMLParser
+
+import pytest
+
+from flexchaos.cli import main
+from flexchaos.validation.report import run_report
+from flexchaos.validation.tolerances import TOLERANCES, check
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    out = tmp_path_factory.mktemp("report")
+    return out, run_report("controllable_robot", backends=("fe", "nope"), preset="smoke", out=out)
+
+
+def test_summary_has_the_headline_numbers(report):
+    out, S = report
+    data = json.loads((out / "summary.json").read_text())
+    B = data["backends"]["fe"]
+    assert B["f1_test_pose_hz"] == pytest.approx(6.84, rel=0.005)
+    assert set(B["mle_rosenstein"]) == {"x", "y", "rz", "combined"}
+    assert B["mle_model"] < 0
+    assert set(B["zero_one_K"]) == {"x", "y", "rz"}
+    assert B["wall_s"] > 0
+    assert "nope" in data["skipped"]
+    for c in data["checks"]:
+        assert set(c) >= {"name", "backend", "value", "reference", "tolerance", "passed"}
+
+
+def test_outputs_written(report):
+    out, S = report
+    for f in ("index.html", "report.md", "summary.json", "fe_response.nc", "fe_modes.nc"):
+        assert (out / f).is_file(), f
+    figs = sorted(p.name for p in (out / "figures").glob("*.png"))
+    assert "fig12_bifurcation_fe.png" in figs and "divergence_fe.png" in figs and len(figs) >= 9
+
+
+def test_html_is_self_contained_and_parses(report):
+    out, S = report
+
+    class P(HTMLParser):
+        imgs, srcs = 0, []
+
+        def handle_starttag(self, tag, attrs):
+            if tag == "img":
+                self.imgs += 1
+                self.srcs.append(dict(attrs)["src"])
+
+    p = P()
+    p.feed((out / "index.html").read_text())
+    assert p.imgs >= 9 and all(s.startswith("data:image/png;base64,") for s in p.srcs)
+
+
+def test_verdict_follows_from_indicators(report):
+    out, S = report
+    assert "model-based exponent" in S["verdict"]
+    assert ("cannot be chaotic" in S["verdict"]) == (S["backends"]["fe"]["mle_model"] < 0 and not any(
+        r["exponential_divergence"] for r in S["backends"]["fe"]["rosenstein"].values()))
+
+
+def test_sweeps_resume(report, tmp_path):
+    out, S = report
+    files = sorted((out / "sweeps").rglob("*.json"))
+    assert files
+    stamps = {f: f.stat().st_mtime_ns for f in files}
+    run_report("controllable_robot", backends=("fe",), preset="smoke", out=out)
+    assert all(f.stat().st_mtime_ns == stamps[f] for f in files)      # points were reused, not recomputed
+
+
+def test_failing_check_shows_as_failing():
+    row = check("f1", "fe", 7.5, 6.84, "f1_paper_computed")
+    assert row["passed"] is False and row["value"] == 7.5
+    assert check("f1", "fe", float("nan"), 6.84, "f1_paper_computed")["passed"] is False
+    assert all(t.reason for t in TOLERANCES.values())
+
+
+def test_unwritable_output_folder(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    assert main(["report", "--backends", "fe", "--out", str(blocker / "sub")]) == 2
+    assert "cannot write to the output folder" in capsys.readouterr().err
+
+
+def test_run_config_and_backend_override(tmp_path, capsys):
+    cfg = tmp_path / "run.yaml"
+    cfg.write_text("model: controllable_robot\nbackend: fe\ntask: modes\nsettings: {n: 2}\n")
+    assert main(["run", str(cfg)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["backend"] == "fe" and len(out["frequencies_hz"]) == 2
+    assert main(["run", str(cfg), "--backend", "nope"]) == 2
+    assert "unknown backend 'nope'" in capsys.readouterr().err
+    cfg.write_text("task: modes\ncolour: red\n")
+    assert main(["run", str(cfg)]) == 2
+    assert "unknown key 'colour'" in capsys.readouterr().err
+
+
+def test_example_run_config_simulates(tmp_path, monkeypatch, capsys):
+    from flexchaos.models.loader import BUNDLED_DIR
+    monkeypatch.chdir(tmp_path)
+    text = (BUNDLED_DIR / "run_example.yaml").read_text().replace("t_end: 20.0", "t_end: 1.0")
+    (tmp_path / "ex.yaml").write_text(text)
+    assert main(["run", str(tmp_path / "ex.yaml")]) == 0
+    assert (tmp_path / "run_example.nc").is_file()

@@ -1,0 +1,60 @@
+"""Top-level (picklable) work items for the report's sweeps, run through analysis.run_sweep.
+
+Each takes ``(params, seed)`` with JSON-serialisable params naming the backend and the model
+(a bundled name or a file path, plus its hash, checked on load) and returns a JSON dict."""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from ..errors import FlexchaosError
+
+
+@functools.lru_cache(maxsize=8)
+def simulator(backend: str, model: str, model_hash: str):
+    from ..backends import create
+    from ..models import load_model
+    m = load_model(model)
+    if m.hash != model_hash:
+        raise FlexchaosError(f"model {model!r} changed during the sweep (hash {m.hash}, expected {model_hash})")
+    return create(backend, m, verbose=False) if backend == "fe" else create(backend, m)
+
+
+def f1_along_trajectory(params, seed):
+    """Mean (and min, max) first frequency over poses spread evenly along one revolution."""
+    from ..models.motion import plan_motion
+    sim = simulator(params["backend"], params["model"], params["model_hash"])
+    n = int(params["n_poses"])
+    w = 1.0
+    rm = plan_motion(sim.model, np.linspace(0, 2 * np.pi, n, endpoint=False), radius=params["radius"], omega=w,
+                     exact=True)
+    f = [float(sim.modes(list(rm.joints.theta[k, :5]), n=1).frequency_hz[0]) for k in range(n)]
+    return {"f1_mean": float(np.mean(f)), "f1_min": float(np.min(f)), "f1_max": float(np.max(f)), "f1": f}
+
+
+def chaos_indicators(params, seed):
+    """Rosenstein MLE on x, y, rz and combined after the transient, plus RMS and the dominant peak."""
+    from ..analysis import amplitude_spectrum, drop_transient, lyapunov_rosenstein
+    sim = simulator(params["backend"], params["model"], params["model_hash"])
+    ds = sim.simulate(radius=params.get("radius"), omega=params.get("omega"), t_end=params["t_end"],
+                      dt=params.get("dt"))
+    ds = ds.sel(time=slice(params.get("t_transient", 0.0), None))
+    out = {}
+    for name, ch in (("x", "x"), ("y", "y"), ("rz", "rz"), ("combined", ["x", "y", "rz"])):
+        r = lyapunov_rosenstein(ds, channels=ch)
+        out[name] = {"mle": r.mle, "exponential_divergence": r.exponential_divergence}
+    out["rms"] = {v: float(np.sqrt(np.mean(ds[v].values ** 2))) for v in ("x", "y", "rz")}
+    return out
+
+
+def bifurcation_point(params, seed):
+    """Stroboscopic (once per trajectory period) samples of x, y, rz at one excitation frequency."""
+    from ..analysis import stroboscopic
+    sim = simulator(params["backend"], params["model"], params["model_hash"])
+    f = float(params["frequency_hz"])
+    ds = sim.simulate(omega=2 * np.pi * f, t_end=params["periods"] / f, dt=params.get("dt"))
+    pts = stroboscopic(ds.time.values, np.c_[ds.x.values, ds.y.values, ds.rz.values], period=1.0 / f)
+    return {"times": pts.times.tolist(), "x": pts.values[:, 0].tolist(), "y": pts.values[:, 1].tolist(),
+            "rz": pts.values[:, 2].tolist()}

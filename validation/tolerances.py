@@ -1,0 +1,57 @@
+"""The one tolerance table: every check in the report and in the tests reads its tolerance here.
+
+``rel`` is a relative tolerance on |value/reference − 1|; ``abs`` an absolute one. Each entry
+states why that tolerance is the right one."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Tolerance:
+    rel: float | None = None
+    abs: float | None = None
+    reason: str = ""
+
+    def passed(self, value: float, reference: float) -> bool:
+        if self.rel is not None:
+            return abs(value / reference - 1.0) <= self.rel
+        return abs(value - reference) <= self.abs
+
+    @property
+    def value(self) -> float:
+        return self.rel if self.rel is not None else self.abs
+
+
+TOLERANCES: dict[str, Tolerance] = {
+    "f1_paper_computed": Tolerance(rel=0.005, reason="fe is calibrated to the paper's computed 6.84 Hz; the other "
+                                   "backends share the sections, so they inherit the check at their own tolerance"),
+    "f1_paper_measured": Tolerance(rel=0.01, reason="the paper's computed value differs from its hammer test by "
+                                   "0.11 %; 1 % allows that plus the calibration tolerance"),
+    "f1_vs_fe.exudyn": Tolerance(rel=0.02, reason="geometrically exact ANCF vs the linear KED element on the same "
+                                 "sections; differences from joint modelling (rigid corners, pins) stay within 2 %"),
+    "f1_vs_fe.mujoco": Tolerance(rel=0.03, reason="a pseudo-rigid hinge chain converges to beam theory at second "
+                                 "order; at the default discretisation 3 % covers it"),
+    "rms_vs_fe.exudyn": Tolerance(rel=0.10, reason="the response is dominated by the quasi-static sag and the start "
+                                  "transient; 10 % allows the differing damping and joint models"),
+    "rms_vs_fe.mujoco": Tolerance(rel=0.15, reason="hinge chains are axially rigid and lump the mass; 15 %"),
+    "dominant_frequency_vs_fe.exudyn": Tolerance(rel=0.02, reason="the dominant peak is the trajectory frequency "
+                                                 "or the fundamental, which the backends share within 2 %"),
+    "dominant_frequency_vs_fe.mujoco": Tolerance(rel=0.03, reason="as f1: 3 % for the hinge chain"),
+    "model_lle_vs_modal_decay.fe": Tolerance(rel=0.02, reason="for Eq. (23), linear in U, nearby trajectories "
+                                             "converge at the least-damped modal rate −ζ1ω1 (dt = 1e-3 s)"),
+}
+
+
+def tolerance(name: str) -> Tolerance:
+    return TOLERANCES[name]
+
+
+def check(name: str, backend: str, value: float, reference: float, key: str | None = None) -> dict:
+    """One row of the checks table: {name, backend, value, reference, tolerance, passed, reason}."""
+    tol = TOLERANCES[key or name]
+    ok = bool(tol.passed(value, reference)) if value == value else False   # NaN never passes
+    return {"name": name, "backend": backend, "value": float(value), "reference": float(reference),
+            "tolerance": tol.value, "kind": "rel" if tol.rel is not None else "abs", "passed": ok,
+            "reason": tol.reason}
