@@ -24,9 +24,12 @@ from ..base import RunSettings, Simulator
 from .build import build_chain
 
 #: Internal step of each integrator when the ``timestep`` option is not given [s].
-DEFAULT_STEP = {"discrete": 1e-4, "implicitfast": 1e-5}
+DEFAULT_STEP = {"discrete": 1e-4, "implicitfast": 5e-6}   # implicitfast: springs and loop
+# constraints explicit, stable for h < 2/ω_max (4.7e-5 s, refine 4) and h <~ loop_tc / 2
 LINEARISATION_STEP = 1e-6
-STATE = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
+#: The state of a run for twin trajectories: the full physics state plus the solver's warm start
+#: (without it a restored run differs from an uninterrupted one at round-off level).
+STATE = int(mujoco.mjtState.mjSTATE_FULLPHYSICS) | int(mujoco.mjtState.mjSTATE_WARMSTART)
 
 
 def _wrap(a):
@@ -35,7 +38,7 @@ def _wrap(a):
 
 class MujocoSimulator(Simulator):
     """Options: ``approximation`` ("chain"), ``refine`` (pieces per meshing-hint element,
-    default 4), ``timestep`` [s] (internal step; default 1e-4 for ``discrete``, 1e-5 for
+    default 4), ``timestep`` [s] (internal step; default 1e-4 for ``discrete``, 5e-6 for
     ``implicitfast``), ``loop_tc`` [s] (solref time constant of the loop-closing equality
     constraints, default 1e-5), ``servo_kp`` [N m/rad] (motor position servo, default 1e8),
     ``compensate_numerical_damping`` (default True: the ``discrete`` integrator damps like a
@@ -165,8 +168,6 @@ class Run:
         d, b = self.d, self.built
         mujoco.mj_resetData(self.m, d)
         d.qvel[:] = b.rigid_map @ self.member_rate(0.0)      # rigid motion at t = 0, elastic coordinates at rest
-        self._controls(np.array([0.0]))
-        self._apply(0)
         mujoco.mj_forward(self.m, d)
 
     def _controls(self, times):
@@ -176,12 +177,12 @@ class Run:
         self._qvel_rigid = self.member_rate(times) @ self.built.rigid_map.T
 
     def _apply(self, i):
+        """Controls and the mass-proportional damping −α M (q̇ − q̇_rigid) for the current state
+        (needs M at the current state: after ``mj_step1`` or ``mj_forward``)."""
         d, b = self.d, self.built
         d.ctrl[b.pos_act] = self._ctrl_pos[i]
         d.ctrl[b.vel_act] = self._ctrl_vel[i]
         if self.alpha:
-            # mass-proportional damping on the motion relative to the rigid motion: -α M (q̇ - q̇_rigid)
-            # (M from the last evaluation, at most one step old)
             mujoco.mj_mulM(self.m, d, self._mv, d.qvel - self._qvel_rigid[i])
             d.qfrc_applied[:] = -self.alpha * self._mv
 
@@ -192,17 +193,28 @@ class Run:
         if times[-1] + self.h > self.motion.t[-1] + 1e-9:
             raise SimulationError(f"mujoco: cannot advance past the end of the planned motion (t = {self.motion.t[-1]:g} s)")
         self._controls(times)
-        for i in range(n_steps):
-            self._apply(i)
-            mujoco.mj_step(m, d)
-        if not np.isfinite(d.qvel).all() or d.warning[int(mujoco.mjtWarning.mjWARN_BADQACC)].number:
-            raise DivergenceError(f"mujoco: the simulation blew up before t = {d.time:.6g} s (non-finite "
-                                  f"accelerations; internal step {self.h:g} s, method {self.settings.method})", t=float(d.time))
+        messages = []
+        previous = mujoco.get_mju_user_warning()
+        mujoco.set_mju_user_warning(messages.append)   # engine warnings become our error (no MUJOCO_LOG.TXT)
+        try:
+            for i in range(n_steps):
+                mujoco.mj_step1(m, d)      # positions and velocities: M at the current state
+                self._apply(i)
+                mujoco.mj_step2(m, d)
+                if messages:
+                    break
+        finally:
+            mujoco.set_mju_user_warning(previous)
+        if messages or not np.isfinite(d.qvel).all():
+            why = messages[0].strip() if messages else "non-finite velocities"
+            raise DivergenceError(f"mujoco: the simulation blew up at t = {d.time:.6g} s ({why}; internal step "
+                                  f"{self.h:g} s, method {self.settings.method}); nothing was written", t=float(d.time))
 
     def sample(self) -> np.ndarray:
         """Tool position, angle; their rates; their accelerations (9 numbers) at the current state."""
         m, d, b = self.m, self.d, self.built
         self._controls(np.array([d.time]))
+        mujoco.mj_forward(m, d)
         self._apply(0)
         mujoco.mj_forward(m, d)
         jp, jr, jpd, jrd = self._jac
@@ -268,6 +280,7 @@ class MujocoSystem:
 
     def set_state(self, x) -> None:
         mujoco.mj_setState(self.run.m, self.run.d, np.asarray(x, float), STATE)
+        mujoco.mj_forward(self.run.m, self.run.d)
 
     def advance(self, duration: float) -> None:
         n = int(round(duration / self.run.h))

@@ -1,0 +1,184 @@
+"""The MuJoCo backend (hinge-chain approximation) against theory and against the fe backend."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+mujoco = pytest.importorskip("mujoco", reason="the mujoco backend needs the mujoco engine: pip install 'flexchaos[mujoco]'")
+
+from flexchaos.backends import create  # noqa: E402
+from flexchaos.cli import main  # noqa: E402
+from flexchaos.errors import DivergenceError, SimulationError  # noqa: E402
+from flexchaos.models.motion import pose_motion  # noqa: E402
+
+pytestmark = pytest.mark.mujoco
+
+BETA_L = np.array([1.875104, 4.694091, 7.854757])
+
+
+def euler_bernoulli(model):
+    b = model.members[0]
+    return BETA_L**2 / (2 * np.pi * b.length**2) * np.sqrt(model.bending_stiffness(b) / model.mass_per_length(b))
+
+
+@pytest.fixture(scope="module")
+def mj_robot(robot):
+    return create("mujoco", robot)
+
+
+@pytest.fixture(scope="module")
+def short_pair(robot, fe_robot, mj_robot):
+    """fe and mujoco over the first 5 s of the paper's motion (transient included)."""
+    return fe_robot.simulate(t_end=5.0), mj_robot.simulate(t_end=5.0)
+
+
+def rms(a):
+    return float(np.sqrt(np.mean(np.asarray(a) ** 2)))
+
+
+def peak_above(ds, var, f_min):
+    """Frequency of the largest spectral peak above f_min [Hz] (Hann window, interpolated)."""
+    from flexchaos.analysis.spectrum import amplitude_spectrum
+    peaks = [p for p in amplitude_spectrum(ds[var].values, float(ds.time[1] - ds.time[0])).peaks(10) if p[0] > f_min]
+    return max(peaks, key=lambda p: p[1])[0]
+
+
+# ---------------------------------------------------------------------------- cantilever
+def test_cantilever_against_euler_bernoulli(cantilever):
+    f = create("mujoco", cantilever).modes(n=3).frequency_hz.values
+    err = np.abs(f / euler_bernoulli(cantilever) - 1)
+    assert err[0] < 0.005 and err.max() < 0.015, err
+
+
+def test_cantilever_second_order_convergence(cantilever):
+    """The 2EI/l clamp spring gives second-order convergence: doubling the pieces divides the f1
+    error by about 4 (with EI/l at the clamp it would only halve)."""
+    eb = euler_bernoulli(cantilever)[0]
+    e = [abs(create("mujoco", cantilever, refine=r).modes(n=1).frequency_hz.values[0] / eb - 1) for r in (1, 2, 4)]
+    assert 3.5 < e[0] / e[1] < 4.5 and 3.5 < e[1] / e[2] < 4.5, e
+
+
+# ---------------------------------------------------------------------------- robot modes
+def test_robot_f1_within_3_percent_of_fe(mj_robot, fe_robot):
+    f_mj = mj_robot.modes(n=4).frequency_hz.values
+    f_fe = fe_robot.modes(n=4).frequency_hz.values
+    assert abs(f_mj[0] / f_fe[0] - 1) < 0.03, (f_mj, f_fe)
+    # the remaining gap is discretisation (second order): it shrinks ~4x per refinement
+    f8 = create("mujoco", mj_robot.model, refine=8).modes(n=1).frequency_hz.values[0]
+    assert abs(f8 / f_fe[0] - 1) < abs(f_mj[0] / f_fe[0] - 1) / 3
+
+
+def test_loop_time_constant_softens_f1(robot):
+    f = {tc: create("mujoco", robot, loop_tc=tc).modes(n=1).frequency_hz.values[0] for tc in (1e-3, 1e-5, 1e-6)}
+    assert f[1e-3] < 0.995 * f[1e-5]                      # a soft loop closure lowers f1 visibly
+    assert abs(f[1e-6] / f[1e-5] - 1) < 1e-4              # 1e-5 s is converged
+
+
+def test_modes_pose_and_gravity_option(mj_robot, robot):
+    a = mj_robot.modes(n=2).frequency_hz.values
+    b = mj_robot.modes({"theta": [0.0, 1.2, -0.4, 0.0, 0.0]}, n=2).frequency_hz.values
+    assert not np.allclose(a, b)
+    g = create("mujoco", robot, modes_gravity=True).modes(n=1).frequency_hz.values[0]
+    assert 0.99 * a[0] < g < a[0]                         # gravity preload lowers f1 by a fraction of a percent
+
+
+def test_discrete_numerical_damping_is_compensated(mj_robot):
+    """At h = 1e-4 the discrete step map, with joint damping (β − h)·k, has the modal damping
+    βω/2 of the model's stiffness-proportional part (α acts through applied forces)."""
+    sim = mj_robot
+    pm = pose_motion(sim.model, None)
+    h = 1e-4
+    b = sim.build(pm, timestep=h, method="discrete", beta=sim.joint_beta("discrete", h))
+    m = b.model
+    m.opt.gravity[:] = 0
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    A = np.zeros((2 * m.nv, 2 * m.nv))
+    mujoco.mjd_transitionFD(m, d, 1e-7, True, A, None, None, None)
+    s = np.log(np.linalg.eigvals(A).astype(complex)) / h
+    w = np.abs(s)
+    keep = (s.imag > 0) & (-s.real < 0.3 * w)
+    order = np.argsort(w[keep])[:3]
+    zeta, w = (-s.real / w)[keep][order], w[keep][order]
+    assert np.allclose(zeta, sim.beta * w / 2, rtol=0.02), (zeta, sim.beta * w / 2)
+
+
+# ---------------------------------------------------------------------------- response
+def test_short_response_matches_fe(short_pair):
+    fe, mj = short_pair
+    for v in ("x", "y", "rz"):
+        assert abs(rms(mj[v]) / rms(fe[v]) - 1) < 0.15, v
+    # the transient's first elastic mode (fe's Newmark at 0.01 s lowers it by ~1.5 %)
+    assert abs(peak_above(mj, "x", 3.0) / peak_above(fe, "x", 3.0) - 1) < 0.03
+    assert float(np.abs(mj.y - fe.y).max()) < 0.5 * float(np.abs(fe.y).max())
+
+
+def test_response_settings_recorded(short_pair):
+    s = json.loads(short_pair[1].attrs["settings"])
+    assert s["integrator"] == "discrete" and s["internal_step"] == pytest.approx(1e-4)
+    assert s["joint_damping_beta"] == pytest.approx(s["rayleigh_beta"] - 1e-4)
+    assert s["loops_closed_at"] == ["E", "C"]
+
+
+def test_accelerations_are_derivatives_of_velocities(mj_robot):
+    ds = mj_robot.simulate(t_end=0.3, dt=0.001)
+    t = ds.time.values
+    for v, a in (("vx", "ax"), ("vy", "ay"), ("vrz", "arz")):
+        fd = np.gradient(ds[v].values, t)[5:-5]
+        assert rms(fd - ds[a].values[5:-5]) < 0.05 * rms(ds[a].values[5:-5]), a
+
+
+def test_starts_on_the_rigid_motion(short_pair):
+    mj = short_pair[1]
+    assert abs(float(mj.x[0])) < 1e-9 and abs(float(mj.y[0])) < 1e-9 and abs(float(mj.rz[0])) < 1e-9
+    assert abs(float(mj.vx[0])) < 1e-6 and abs(float(mj.vy[0])) < 1e-6
+
+
+@pytest.mark.slow
+def test_paper_settings_response_matches_fe(robot, fe_robot, mj_robot):
+    fe, mj = fe_robot.simulate(), mj_robot.simulate()
+    for v in ("x", "y"):
+        assert abs(rms(mj[v]) / rms(fe[v]) - 1) < 0.15, v
+        assert abs(peak_above(mj, v, 0.0) / peak_above(fe, v, 0.0) - 1) < 0.03, v
+
+
+# ---------------------------------------------------------------------------- errors, CLI, Lyapunov
+def test_unstable_step_is_a_divergence_error(robot):
+    sim = create("mujoco", robot, timestep=1e-3)
+    with pytest.raises(DivergenceError) as exc:
+        sim.simulate(t_end=0.5, method="implicitfast")
+    assert exc.value.t is not None and 0 < exc.value.t <= 0.5
+    with pytest.raises(SimulationError):
+        create("mujoco", robot, approximation="rod")
+
+
+def test_cli_modes_and_simulate(tmp_path, capsys):
+    assert main(["modes", "--backend", "mujoco", "--n", "3", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["backend"] == "mujoco" and abs(out["frequencies_hz"][0] / 6.84 - 1) < 0.03
+    path = tmp_path / "mj.nc"
+    assert main(["simulate", "--backend", "mujoco", "--t-end", "0.2", "--out", str(path), "--quiet"]) == 0
+    from flexchaos.results import load
+    assert load(path).attrs["backend"] == "mujoco"
+
+
+def test_dynamical_system_restores_and_decays(mj_robot):
+    system = mj_robot.dynamical_system(t_end=8.0)
+    x0 = system.get_state()
+    system.advance(0.1)
+    a = system.get_state()
+    system.set_state(x0)
+    system.advance(0.1)
+    assert np.array_equal(a, system.get_state())          # full physics state: bit-identical restart
+    system.set_state(x0)
+    try:
+        from flexchaos.analysis.benettin import benettin_lle
+    except ImportError:                                   # pragma: no cover - analysis package absent
+        pytest.skip("flexchaos.analysis.benettin not available")
+    res = benettin_lle(system, d0=1e-7, renorm_interval=0.1, t_total=3.0)
+    alpha, beta = mj_robot.model.damping.coefficients()
+    w1 = 2 * math.pi * 6.735
+    least = -(alpha / 2 + beta * w1**2 / 2)               # decay rate of the least-damped mode
+    assert 1.6 * least < res.exponent < 0.7 * least, (res.exponent, least)
