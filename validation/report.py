@@ -137,10 +137,11 @@ def run_report(model="controllable_robot", backends=("fe", "exudyn", "mujoco"), 
         B = S["backends"][name]
         B["f1_test_pose_hz"], B["frequencies_hz"] = f[0], f
         B["wall_s"] = time.perf_counter() - t0
+        suffix = "" if name == "fe" else f".{name}"
         S["checks"].append(check("f1 at the test pose vs the paper's computed 6.84 Hz", name, f[0],
-                                 m.test_pose.computed_hz, "f1_paper_computed"))
+                                 m.test_pose.computed_hz, f"f1_paper_computed{suffix}"))
         S["checks"].append(check("f1 at the test pose vs the paper's measured 6.836 Hz", name, f[0],
-                                 m.test_pose.measured_hz, "f1_paper_measured"))
+                                 m.test_pose.measured_hz, f"f1_paper_measured{suffix}"))
     if "fe" in sims:
         for name in sims:
             if name != "fe":

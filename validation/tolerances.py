@@ -29,6 +29,14 @@ TOLERANCES: dict[str, Tolerance] = {
                                    "backends share the sections, so they inherit the check at their own tolerance"),
     "f1_paper_measured": Tolerance(rel=0.01, reason="the paper's computed value differs from its hammer test by "
                                    "0.11 %; 1 % allows that plus the calibration tolerance"),
+    "f1_paper_computed.exudyn": Tolerance(rel=0.025, reason="exudyn is not calibrated itself: it shares fe's sections, "
+                                          "so its tolerance is its tolerance against fe (2 %) plus fe's (0.5 %)"),
+    "f1_paper_computed.mujoco": Tolerance(rel=0.035, reason="mujoco is not calibrated itself: it shares fe's sections, "
+                                          "so its tolerance is its tolerance against fe (3 %) plus fe's (0.5 %)"),
+    "f1_paper_measured.exudyn": Tolerance(rel=0.03, reason="as f1_paper_computed.exudyn, plus the paper's 0.11 % "
+                                          "model-test difference and the calibration tolerance"),
+    "f1_paper_measured.mujoco": Tolerance(rel=0.04, reason="as f1_paper_computed.mujoco, plus the paper's 0.11 % "
+                                          "model-test difference and the calibration tolerance"),
     "f1_vs_fe.exudyn": Tolerance(rel=0.02, reason="geometrically exact ANCF vs the linear KED element on the same "
                                  "sections; differences from joint modelling (rigid corners, pins) stay within 2 %"),
     "f1_vs_fe.mujoco": Tolerance(rel=0.03, reason="a pseudo-rigid hinge chain converges to beam theory at second "
