@@ -1,0 +1,5 @@
+"""The Exudyn backend: the robot as geometrically exact ANCF cable beams (ObjectANCFCable2D)."""
+
+from .simulator import ExudynSimulator
+
+__all__ = ["ExudynSimulator"]

@@ -1,0 +1,246 @@
+"""Translation of the neutral model into an Exudyn system of ``ObjectANCFCable2D`` beams.
+
+Every member is a chain of ANCF cable elements (``NodePoint2DSlope1`` nodes: position r and
+slope r′ in the plane) cut at its meshing-hint stations (times ``refine``) and at the stations
+where joints attach. The nodes' reference coordinates are the undeformed rigid geometry at the
+start of the motion (or at the frozen pose), their initial displacements zero and their initial
+velocities the rigid velocities, so the run starts elastically at rest while moving rigidly.
+
+Joints:
+
+* ``pin``: ``RevoluteJoint2D`` on the two node positions (linear in q);
+* ``ground_pin``: ``RevoluteJoint2D`` from a ground point to the node position;
+* ``rigid``: ``ObjectJointGeneric`` between ``MarkerBodyRigid`` markers on the two members'
+  end elements, constraining the two plane translations and the rotation about the plane
+  normal, with member b's axis at ``angle_deg`` from member a's (marker 0's frame is rotated
+  by that angle);
+* ``motor``: a hub (``NodeRigidBody2D``, all three coordinates prescribed by
+  ``ObjectConnectorCoordinate``; the angle follows the motor angle through offset user
+  functions), to which the member end is clamped by a JointGeneric as above.
+
+Loads and damping: gravity as ``LoadMassProportional`` on every element and ``LoadForceVector``
+on the hinge masses (``ObjectMassPoint2D`` on the pin nodes). Rayleigh damping C = αM + βK: the
+β part through the element's ``bendingDamping = β·EI`` and ``axialDamping = β·EA`` (strain
+rates, hence objective); the α part as one ``ObjectGenericODE2`` with damping matrix αM over all
+beam nodes plus the force +αM·v_rigid(t) (a user function), so that — as in the KED model — it
+damps the velocities *relative to the rigid motion* and not the rigid motion itself.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+import exudyn as exu
+import exudyn.itemInterface as eii
+
+from ...models.schema import RobotModel, parse_point
+
+
+def _rot3(angle: float) -> list:
+    c, s = np.cos(angle), np.sin(angle)
+    return [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]
+
+
+@dataclass
+class System:
+    """An assembled Exudyn system and the maps needed to read it."""
+
+    SC: object
+    mbs: object
+    node_members: list = field(default_factory=list)    # member name per beam node
+    node_station: list = field(default_factory=list)    # station s in [0, 1] per beam node
+    member_nodes: dict = field(default_factory=dict)    # member -> [(s, node number)]
+    member_elements: dict = field(default_factory=dict)  # member -> [(s_a, s_b, element, length)]
+    beam_nodes: list = field(default_factory=list)      # beam node numbers (in order)
+    hub_nodes: dict = field(default_factory=dict)       # motor name -> hub node number
+    n_elements: int = 0
+    damping_object: int | None = None                   # the GenericODE2 of the αM term
+    damping_matrix: np.ndarray | None = None
+    set_time: object = lambda t: None                   # updates time-dependent loads for a restart at t
+
+    def node_of(self, ref: str) -> int:
+        member, s = parse_point(ref)
+        for st, n in self.member_nodes[member]:
+            if abs(st - s) < 1e-12:
+                return n
+        raise KeyError(ref)
+
+    def body_point(self, ref: str):
+        """(element, local x) of a member point, for body markers."""
+        member, s = parse_point(ref)
+        for sa, sb, e, le in self.member_elements[member]:
+            if abs(s - sa) < 1e-12:
+                return e, 0.0
+            if abs(s - sb) < 1e-12:
+                return e, le
+        raise KeyError(ref)
+
+
+def member_stations(model: RobotModel, refine: int) -> dict[str, list]:
+    stations = {m.name: {k / (m.elements * refine) for k in range(m.elements * refine + 1)} for m in model.members}
+    for j in model.linkage.joints:
+        for ref in (j.a, j.b):
+            if ref is not None:
+                member, s = parse_point(ref)
+                stations[member].add(s)
+    out = {}
+    for name, st in stations.items():
+        st = sorted(st)
+        merged = [st[0]]
+        for s in st[1:]:
+            if s - merged[-1] > 1e-12:
+                merged.append(s)
+        out[name] = merged
+    return out
+
+
+def rigid_node_states(model, linkage, lmotion, stations) -> dict:
+    """Rigid nodal coordinates [x, y, x′, y′] (slope = unit tangent), their rates and
+    accelerations at every member station on the motion's time grid: member -> 3 arrays
+    (N, n_stations, 4)."""
+    out = {}
+    for m in model.members:
+        phi, w, al = (a[:, None] for a in lmotion.member_angle(m.name))
+        c, s = np.cos(phi), np.sin(phi)
+        b, lay = linkage.body_of[m.name], linkage.layout[m.name]
+        pts = [lmotion.point_local(b, lay.local(st)) for st in stations[m.name]]
+        p, v, a = (np.stack([x[i] for x in pts], axis=1) for i in range(3))    # (N, n_st, 2)
+        ones = np.ones((1, len(pts)))
+        q = np.concatenate([p, np.stack([c * ones, s * ones], -1)], -1)
+        qd = np.concatenate([v, np.stack([-w * s * ones, w * c * ones], -1)], -1)
+        qdd = np.concatenate([a, np.stack([(-al * s - w**2 * c) * ones, (al * c - w**2 * s) * ones], -1)], -1)
+        out[m.name] = (q, qd, qdd)
+    return out
+
+
+def build_system(model: RobotModel, linkage, motion, *, refine: int = 2, motor_offsets=None,
+                 alpha: float = 0.0, beta: float = 0.0, rigid_velocity=None,
+                 hinge_masses: bool = True) -> System:
+    """Build and assemble the system at sample 0 of ``motion`` (a RigidMotion).
+
+    ``motor_offsets``: None (motors locked) or dict motor name -> (angle(t), rate(t)) callables
+    giving the absolute motor angle. ``rigid_velocity``: callable t -> rigid nodal velocities of
+    all beam coordinates (in beam-node order), needed when ``alpha`` > 0 to damp only the
+    motion relative to the rigid one; None damps absolute velocities."""
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    sysm = System(SC, mbs)
+    g = model.gravity_plane()
+    stations = member_stations(model, refine)
+    rigid = rigid_node_states(model, linkage, motion.linkage, stations)
+
+    ground = mbs.AddObject(eii.ObjectGround(referencePosition=[0, 0, 0]))
+    ground_node = mbs.AddNode(eii.NodePointGround(referenceCoordinates=[0, 0, 0]))
+    ground_coord = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=ground_node, coordinate=0))
+
+    for m in model.members:
+        q0, v0 = rigid[m.name][0][0], rigid[m.name][1][0]
+        nodes = []
+        for i, st in enumerate(stations[m.name]):
+            n = mbs.AddNode(eii.NodePoint2DSlope1(referenceCoordinates=list(q0[i]),
+                                                  initialCoordinates=[0.0] * 4,
+                                                  initialVelocities=list(v0[i])))
+            nodes.append((st, n))
+            sysm.node_members.append(m.name)
+            sysm.node_station.append(st)
+            sysm.beam_nodes.append(n)
+        sysm.member_nodes[m.name] = nodes
+        rhoA, EA, EI = model.mass_per_length(m), model.axial_stiffness(m), model.bending_stiffness(m)
+        els = []
+        for (sa, na), (sb, nb) in zip(nodes[:-1], nodes[1:]):
+            le = (sb - sa) * m.length
+            e = mbs.AddObject(eii.ObjectANCFCable2D(nodeNumbers=[na, nb], length=le, massPerLength=rhoA,
+                                                    bendingStiffness=EI, axialStiffness=EA,
+                                                    bendingDamping=beta * EI, axialDamping=beta * EA))
+            if any(g):
+                mk = mbs.AddMarker(eii.MarkerBodyMass(bodyNumber=e))
+                mbs.AddLoad(eii.LoadMassProportional(markerNumber=mk, loadVector=[g[0], g[1], 0.0]))
+            els.append((sa, sb, e, le))
+        sysm.member_elements[m.name] = els
+        sysm.n_elements += len(els)
+
+    def node_marker(ref):
+        return mbs.AddMarker(eii.MarkerNodePosition(nodeNumber=sysm.node_of(ref)))
+
+    def rigid_marker(ref, angle=0.0):
+        """Rigid marker at a member point; its frame is rotated by ``angle`` from the tangent."""
+        e, x = sysm.body_point(ref)
+        HT = np.eye(4)
+        HT[:3, :3], HT[0, 3] = _rot3(angle), x
+        return mbs.AddMarker(eii.MarkerBodyRigid(bodyNumber=e, localHT=HT))
+
+    def ground_marker(point):
+        p = model.linkage.ground_points[point]
+        return mbs.AddMarker(eii.MarkerBodyPosition(bodyNumber=ground, localPosition=[p[0], p[1], 0.0]))
+
+    for j in model.linkage.joints:
+        if j.type == "pin":
+            mbs.AddObject(eii.RevoluteJoint2D(markerNumbers=[node_marker(j.a), node_marker(j.b)]))
+        elif j.type == "ground_pin":
+            mbs.AddObject(eii.RevoluteJoint2D(markerNumbers=[ground_marker(j.ground), node_marker(j.a)]))
+        elif j.type == "rigid":
+            mbs.AddObject(eii.ObjectJointGeneric(markerNumbers=[rigid_marker(j.a, np.radians(j.angle_deg)),
+                                                                rigid_marker(j.b)],
+                                                 constrainedAxes=[1, 1, 0, 0, 0, 1]))
+        elif j.type == "motor":
+            k = motion.motor_names.index(j.name)
+            th0, w0 = float(motion.motor_angle[0, k]), float(motion.motor_rate[0, k])
+            member = parse_point(j.a)[0]
+            phi0 = float(motion.linkage.member_angle(member)[0][0])
+            p = model.linkage.ground_points[j.ground]
+            hub = mbs.AddNode(eii.NodeRigidBody2D(referenceCoordinates=[p[0], p[1], phi0],
+                                                  initialVelocities=[0.0, 0.0, w0]))
+            body = mbs.AddObject(eii.ObjectRigidBody2D(nodeNumber=hub, mass=1e-3, inertia=1e-6))
+            sysm.hub_nodes[j.name] = hub
+            for c in range(3):
+                mc = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=hub, coordinate=c))
+                kw = {}
+                if c == 2 and motor_offsets is not None:
+                    ang, rate = motor_offsets[j.name]
+                    kw = dict(offsetUserFunction=lambda mbs_, t, item, off, ang=ang, th0=th0: float(ang(t)) - th0,
+                              offsetUserFunction_t=lambda mbs_, t, item, off, rate=rate: float(rate(t)))
+                mbs.AddObject(eii.ObjectConnectorCoordinate(markerNumbers=[ground_coord, mc], **kw))
+            mhub = mbs.AddMarker(eii.MarkerBodyRigid(bodyNumber=body, localPosition=[0.0, 0.0, 0.0]))
+            mbs.AddObject(eii.ObjectJointGeneric(markerNumbers=[mhub, rigid_marker(j.a)],
+                                                 constrainedAxes=[1, 1, 0, 0, 0, 1]))
+
+    if hinge_masses:
+        for j in model.linkage.joints:
+            mass = model.hinge_mass(j)
+            if mass > 0:
+                n = sysm.node_of(j.a)
+                mbs.AddObject(eii.ObjectMassPoint2D(nodeNumber=n, mass=mass))
+                if any(g):
+                    mk = mbs.AddMarker(eii.MarkerNodePosition(nodeNumber=n))
+                    mbs.AddLoad(eii.LoadForceVector(markerNumber=mk, loadVector=[mass * g[0], mass * g[1], 0.0]))
+
+    mbs.Assemble()
+    if alpha > 0:
+        _add_mass_damping(sysm, alpha, rigid_velocity)
+    return sysm
+
+
+def beam_coordinate_index(sysm: System) -> np.ndarray:
+    """Global ODE2 indices of all beam-node coordinates, in beam-node order (n_nodes*4)."""
+    return np.concatenate([np.asarray(sysm.mbs.systemData.GetNodeLTGODE2(n)) for n in sysm.beam_nodes])
+
+
+def _add_mass_damping(sysm: System, alpha: float, rigid_velocity):
+    """αM over all beam nodes (M: the assembled beams and hinge masses, constant for ANCF).
+    With ``rigid_velocity``, the force +αM·v_rigid is refreshed before every step (at the end
+    time of the step, which is where the implicit solver enforces the equations), so that the
+    term damps the velocity relative to the rigid motion; a constant within a step, it costs no
+    Jacobian evaluations."""
+    mbs = sysm.mbs
+    M = mbs.ComputeLinearizedSystem()[0]
+    idx = beam_coordinate_index(sysm)
+    D = alpha * np.asarray(M)[np.ix_(idx, idx)]
+    n = idx.size
+    f0 = D @ rigid_velocity(0.0) if rigid_velocity is not None else np.zeros(n)
+    obj = mbs.AddObject(eii.ObjectGenericODE2(nodeNumbers=list(sysm.beam_nodes), massMatrix=np.zeros((n, n)),
+                                              stiffnessMatrix=np.zeros((n, n)), dampingMatrix=D,
+                                              forceVector=list(f0)))
+    sysm.damping_object, sysm.damping_matrix = obj, D
+    mbs.Assemble()

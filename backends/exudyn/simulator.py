@@ -1,0 +1,297 @@
+"""The ``exudyn`` backend: the robot as geometrically exact ANCF cable beams in Exudyn 1.13.
+
+A nonlinear, fully coupled model (large rigid motion and elastic deformation in one set of
+absolute nodal coordinates), built from the same YAML as the KED ``fe`` backend (see
+:mod:`.build`). The motors follow the shared rigid kinematics through prescribed hub angles;
+outputs are defined exactly as in ``fe``: the wrist-tip position, tangent angle and their rates
+and accelerations minus those of the rigid motion, sampled on the run's grid.
+
+Integrator: Exudyn's implicit index-3 generalized-α (``generalized_alpha``, spectral radius
+``spectral_radius``) with ``substeps`` internal steps per output step ``dt``. (Index-3 Newmark
+with γ = 1/2, the model's default for ``fe``, has no numerical damping of the constraint
+forces and fails within the first steps here; it is not offered.)"""
+
+from __future__ import annotations
+
+import math
+import sys
+
+import numpy as np
+import xarray as xr
+from scipy.interpolate import CubicHermiteSpline
+
+import exudyn as exu
+
+from ...errors import DivergenceError, SimulationError
+from ...models.linkage import Linkage
+from ...models.motion import plan_motion, pose_motion
+from ...results import modes_dataset, response_dataset
+from ..base import RunSettings, Simulator
+from .build import beam_coordinate_index, build_system, member_stations, rigid_node_states
+
+_CFG = exu.ConfigurationType
+
+
+class Hermite:
+    """Cubic Hermite interpolation of a scalar on a uniform grid from values and rates, cheap
+    enough to be called from Exudyn's Newton iterations (plain Python floats)."""
+
+    def __init__(self, t, y, dy):
+        self.t0, self.h, self.n = float(t[0]), float(t[1] - t[0]), len(t)
+        self.y, self.dy = [float(v) for v in y], [float(v) for v in dy]
+
+    def _locate(self, t):
+        i = min(max(int((t - self.t0) / self.h), 0), self.n - 2)
+        return i, (t - self.t0) / self.h - i
+
+    def __call__(self, t):
+        i, s = self._locate(t)
+        h, y0, y1, d0, d1 = self.h, self.y[i], self.y[i + 1], self.dy[i], self.dy[i + 1]
+        s2, s3 = s * s, s * s * s
+        return (2 * s3 - 3 * s2 + 1) * y0 + (s3 - 2 * s2 + s) * h * d0 + (-2 * s3 + 3 * s2) * y1 + (s3 - s2) * h * d1
+
+    def rate(self, t):
+        i, s = self._locate(t)
+        h, y0, y1, d0, d1 = self.h, self.y[i], self.y[i + 1], self.dy[i], self.dy[i + 1]
+        s2 = s * s
+        return ((6 * s2 - 6 * s) * (y0 - y1)) / h + (3 * s2 - 4 * s + 1) * d0 + (3 * s2 - 2 * s) * d1
+
+
+def _wrap(a):
+    return (a + np.pi) % (2 * np.pi) - np.pi
+
+
+class ExudynSimulator(Simulator):
+    """Options: ``refine`` (elements per meshing hint, default 2: the cubic ANCF element needs
+    about twice the elements of the quintic KED element), ``substeps`` (internal steps per
+    output step, default 4), ``spectral_radius`` (generalized-α ρ∞, default 0.9),
+    ``newton_tolerance`` (relative and absolute Newton tolerance, default 1e-6),
+    ``relative_mass_damping`` (the αM part damps velocities relative to the rigid motion,
+    default True; False damps absolute velocities), ``divergence_bound`` [m or rad] (default 1)."""
+
+    name = "exudyn"
+    engines = ("exudyn",)
+    methods = ("generalized_alpha",)
+
+    def __init__(self, model, *, refine: int = 2, substeps: int = 4, spectral_radius: float = 0.9,
+                 newton_tolerance: float = 1e-6, relative_mass_damping: bool = True,
+                 divergence_bound: float = 1.0, verbose: bool = True):
+        super().__init__(model, refine=refine, substeps=substeps, spectral_radius=spectral_radius,
+                         newton_tolerance=newton_tolerance, relative_mass_damping=relative_mass_damping)
+        if int(refine) < 1 or int(substeps) < 1:
+            raise SimulationError(f"exudyn: refine and substeps must be >= 1, got {refine}, {substeps}")
+        if not (0.0 <= float(spectral_radius) <= 1.0):
+            raise SimulationError(f"exudyn: spectral_radius must be in [0, 1], got {spectral_radius}")
+        self.refine, self.substeps = int(refine), int(substeps)
+        self.rho_inf, self.tol = float(spectral_radius), float(newton_tolerance)
+        self.relative_mass_damping = bool(relative_mass_damping)
+        self.bound = float(divergence_bound)
+        self.verbose = verbose
+        self.linkage = Linkage(model)
+        self.alpha, self.beta = model.damping.coefficients()
+        self.tool = model.serial.tool if model.serial is not None else f"{model.members[-1].name}.end"
+        self.tool_member = self.tool.partition(".")[0].partition("@")[0]
+        self.stations = member_stations(model, self.refine)
+
+    # ------------------------------------------------------------------ modes
+    def modes(self, pose=None, n: int = 6) -> xr.Dataset:
+        pm = pose_motion(self.model, pose, self.linkage)
+        sysm = build_system(self.model, self.linkage, pm, refine=self.refine)
+        n_ode2 = sysm.mbs.systemData.ODE2Size()
+        n = int(min(max(n, 1), n_ode2))
+        w2, vec = sysm.mbs.ComputeODE2Eigenvalues(computeComplexEigenvalues=False, useAbsoluteValues=True)
+        w = np.sqrt(np.abs(np.asarray(w2)[:n]))
+        zeta = np.where(w > 0, self.alpha / (2 * np.where(w > 0, w, 1)) + self.beta * w / 2, 0.0)
+        settings = {**self.options, "n_ode2": n_ode2, "n_elements": sysm.n_elements,
+                    "eigen_solver": "ComputeODE2Eigenvalues (dense, constraint nullspace projection)"}
+        return modes_dataset(w / (2 * np.pi), backend=self.name, model=self.model,
+                             pose=pm.settings["pose"], settings=settings, engines=self.engines,
+                             damping_ratio=zeta, shapes=np.asarray(vec)[:, :n])
+
+    # ------------------------------------------------------------------ building a run
+    def prepare(self, settings: RunSettings):
+        """Rigid motion on a planning grid (the output grid, refined to at most 0.01 s) and the
+        built system with the motors following it."""
+        k = max(1, math.ceil(settings.dt / 0.01 - 1e-9))
+        t_plan = np.arange(settings.n_steps * k + 1) * (settings.dt / k)
+        motion = plan_motion(self.model, t_plan, radius=settings.radius, omega=settings.omega,
+                             linkage=self.linkage)
+        motors = {}
+        for i, name in enumerate(motion.motor_names):
+            sp = Hermite(t_plan, motion.motor_angle[:, i], motion.motor_rate[:, i])
+            motors[name] = (sp, sp.rate)
+        rigid_velocity = None
+        if self.alpha > 0 and self.relative_mass_damping:
+            states = rigid_node_states(self.model, self.linkage, motion.linkage, self.stations)
+            v = np.concatenate([states[m.name][1] for m in self.model.members], axis=1).reshape(t_plan.size, -1)
+            a = np.concatenate([states[m.name][2] for m in self.model.members], axis=1).reshape(t_plan.size, -1)
+            rigid_velocity = CubicHermiteSpline(t_plan, v, a)
+        sysm = build_system(self.model, self.linkage, motion, refine=self.refine, motor_offsets=motors,
+                            alpha=self.alpha, beta=self.beta, rigid_velocity=rigid_velocity)
+        if rigid_velocity is not None:
+            h, obj, D = settings.dt / self.substeps, sysm.damping_object, sysm.damping_matrix
+
+            def set_force(t):
+                sysm.mbs.SetObjectParameter(obj, "forceVector", D @ rigid_velocity(t))
+
+            def pre_step(mbs, t):     # the αM·v_rigid force at the end of the coming step
+                set_force(t + h)
+                return True
+            sysm.mbs.SetPreStepUserFunction(pre_step)
+            sysm.set_time = set_force     # for restarts at another time (initial accelerations)
+        return motion, k, sysm
+
+    def solver_settings(self, settings: RunSettings, t_start: float = 0.0, duration: float | None = None):
+        duration = settings.t_end - t_start if duration is None else duration
+        h = settings.dt / self.substeps
+        s = exu.SimulationSettings()
+        ti = s.timeIntegration
+        ti.startTime, ti.endTime = t_start, t_start + duration
+        ti.numberOfSteps = max(1, int(round(duration / h)))
+        ti.verboseMode = 0
+        ti.minimumStepSize = h * 1e-3
+        ti.newton.relativeTolerance = self.tol
+        ti.newton.absoluteTolerance = self.tol
+        ti.newton.useModifiedNewton = True
+        ti.newton.maximumSolutionNorm = 1e8
+        ga = ti.generalizedAlpha
+        ga.spectralRadius = self.rho_inf
+        ga.useIndex2Constraints = False
+        s.solution.file.write = False
+        s.solution.sensors.writePeriod = settings.dt
+        s.solution.sensors.active = True
+        s.show.statistics = False
+        s.linearSolver.solverType = exu.LinearSolverType.EigenSparse
+        return s
+
+    def _solve(self, mbs, s, t_from: float):
+        exu.config.printToConsole = False   # Exudyn's console messages; failures become our errors below
+        try:
+            ok = mbs.SolveDynamic(s, solverType=exu.DynamicSolverType.GeneralizedAlpha, updateInitialValues=True)
+        except Exception as exc:   # Exudyn raises SolverError/RuntimeError on solver failure
+            ok, why = False, f" ({exc})"
+        else:
+            why = ""
+        finally:
+            exu.config.printToConsole = True
+        t = float(mbs.systemData.GetTime(_CFG.Current))
+        if not ok:
+            raise DivergenceError(f"exudyn: the time integration failed at t = {t:.6g} s (Newton did not converge "
+                                  f"even at the minimum step; the response blew up or the step is too long){why}", t=t)
+        return t
+
+    # ------------------------------------------------------------------ time integration
+    def _check_initial_state(self):
+        if self.model.solver.initial_state != "rest":
+            raise SimulationError(f"exudyn: solver.initial_state {self.model.solver.initial_state!r} is not "
+                                  "supported; the exudyn backend starts elastically at rest (initial_state: rest)")
+
+    def _simulate(self, settings: RunSettings, progress: bool) -> xr.Dataset:
+        self._check_initial_state()
+        motion, k, sysm = self.prepare(settings)
+        mbs = sysm.mbs
+        tip = sysm.node_of(self.tool)
+        sensors = [mbs.AddSensor(exu.itemInterface.SensorNode(nodeNumber=tip, storeInternal=True, writeToFile=False,
+                                                              outputVariableType=ov))
+                   for ov in (exu.OutputVariableType.Coordinates, exu.OutputVariableType.Coordinates_t,
+                              exu.OutputVariableType.Coordinates_tt)]
+        mbs.Assemble()
+        s = self.solver_settings(settings)
+        self._solve(mbs, s, 0.0)
+        data = [np.asarray(mbs.GetSensorStoredData(sn)) for sn in sensors]
+        return self.response(settings, motion, k, sysm, data)
+
+    def response(self, settings, motion, k, sysm, data) -> xr.Dataset:
+        t = settings.time
+        ts = data[0][:, 0]
+        if ts.size != t.size or np.abs(ts - t).max() > 1e-6 * settings.dt:
+            raise SimulationError(f"exudyn: sensor samples do not match the output grid ({ts.size} samples, "
+                                  f"expected {t.size})")
+        tip = sysm.node_of(self.tool)
+        ref = np.asarray(sysm.mbs.GetNodeParameter(tip, "referenceCoordinates"), float)
+        q = ref + data[0][:, 1:]
+        v, a = data[1][:, 1:], data[2][:, 1:]
+        pos, vel, acc = (x[::k] for x in motion.tool())
+        phi, w, al = (x[::k] for x in motion.linkage.member_angle(self.tool_member))
+        sx, sy, sxd, syd, sxdd, sydd = q[:, 2], q[:, 3], v[:, 2], v[:, 3], a[:, 2], a[:, 3]
+        n2 = sx**2 + sy**2
+        cross_d = sx * syd - sy * sxd
+        ang_rate = cross_d / n2
+        ang_acc = (sx * sydd - sy * sxdd) / n2 - 2 * (sx * sxd + sy * syd) * cross_d / n2**2
+        data_out = {"x": q[:, 0] - pos[:, 0], "y": q[:, 1] - pos[:, 1], "rz": _wrap(np.arctan2(sy, sx) - phi),
+                    "vx": v[:, 0] - vel[:, 0], "vy": v[:, 1] - vel[:, 1], "vrz": ang_rate - w,
+                    "ax": a[:, 0] - acc[:, 0], "ay": a[:, 1] - acc[:, 1], "arz": ang_acc - al,
+                    "rigid_x": pos[:, 0], "rigid_y": pos[:, 1]}
+        for name in ("x", "y", "rz"):
+            arr = data_out[name]
+            bad = ~np.isfinite(arr) | (np.abs(arr) > self.bound)
+            if bad.any():
+                t_bad = float(t[np.argmax(bad)])
+                raise DivergenceError(f"exudyn: the response blew up at t = {t_bad:.6g} s (wrist elastic {name} "
+                                      f"exceeded {self.bound:g} or became non-finite); nothing was written", t=t_bad)
+        s = {**settings.as_dict(), **(motion.settings or {}), **self.options,
+             "solver": "Exudyn SolveDynamic, index-3 generalized-alpha", "spectral_radius": self.rho_inf,
+             "internal_step": settings.dt / self.substeps, "newton_relative_tolerance": self.tol,
+             "newton_absolute_tolerance": self.tol, "modified_newton": True, "linear_solver": "EigenSparse",
+             "n_ode2": sysm.mbs.systemData.ODE2Size(), "n_elements": sysm.n_elements,
+             "rayleigh_alpha": self.alpha, "rayleigh_beta": self.beta,
+             "initial_state": self.model.solver.initial_state,
+             "accelerations": "Exudyn ODE2 accelerations (Coordinates_tt) of the generalized-alpha solution"}
+        return response_dataset(t, data_out, backend=self.name, model=self.model, settings=s, engines=self.engines)
+
+    # ------------------------------------------------------------------ Lyapunov support
+    def dynamical_system(self, *, radius=None, omega=None, t_end=None, dt=None, method=None):
+        settings = self.run_settings(radius=radius, omega=omega, t_end=t_end, dt=dt, method=method)
+        self._check_initial_state()
+        motion, _, sysm = self.prepare(settings)
+        w1 = 2 * np.pi * float(self.modes(n=1).frequency_hz[0])
+        return ExudynSystem(self, settings, sysm, w1)
+
+
+class ExudynSystem:
+    """One run as a dynamical system (:class:`flexchaos.analysis.benettin.DynamicalSystem`).
+
+    State x = [q, q̇, t]: all ODE2 coordinates (ANCF nodal displacements and slopes, motor hubs),
+    their rates, and the time (the system is not autonomous: the motors follow the run's
+    motion; the time has weight 0 and is never perturbed). ``advance``
+    restarts Exudyn's generalized-α from the stored state (Lagrange multipliers and
+    accelerations are recomputed at each restart). The distance weights are 1 for positions and
+    1/ω1 for rates; admissible perturbations lie in the nullspace of the constraint Jacobian."""
+
+    def __init__(self, sim: ExudynSimulator, settings: RunSettings, sysm, omega1: float):
+        self.sim, self.settings, self.sysm, self.omega1 = sim, settings, sysm, omega1
+        self.mbs, self.sd = sysm.mbs, sysm.mbs.systemData
+        self.n = self.sd.ODE2Size()
+        self.time = 0.0
+
+    def get_state(self) -> np.ndarray:
+        return np.concatenate([self.sd.GetODE2Coordinates(_CFG.Initial), self.sd.GetODE2Coordinates_t(_CFG.Initial),
+                               [self.time]])
+
+    def set_state(self, x) -> None:
+        x = np.asarray(x, float)
+        self.sd.SetODE2Coordinates(x[:self.n], configuration=_CFG.Initial)
+        self.sd.SetODE2Coordinates_t(x[self.n:2 * self.n], configuration=_CFG.Initial)
+        self.time = float(x[-1])
+
+    def advance(self, duration: float) -> None:
+        s = self.sim.solver_settings(self.settings, t_start=self.time, duration=float(duration))
+        s.solution.sensors.active = False
+        self.sysm.set_time(self.time)
+        self.sim._solve(self.mbs, s, self.time)
+        self.time += float(duration)
+        x = self.get_state()[:-1]
+        if not np.all(np.isfinite(x)) or np.abs(x).max() > 1e3:
+            raise DivergenceError(f"exudyn: the state blew up at t = {self.time:.6g} s", t=self.time)
+
+    def state_weights(self) -> np.ndarray:
+        return np.concatenate([np.ones(self.n), np.full(self.n, 1.0 / self.omega1), [0.0]])
+
+    def perturbation_basis(self) -> np.ndarray:
+        """Columns spanning {(δq, δq̇, 0): C_q δq = 0, C_q δq̇ = 0} at the stored state."""
+        *_, N = self.mbs.ComputeLinearizedSystem(returnConstraintJacobian=True, returnConstraintNullspace=True)
+        N = np.asarray(N)
+        if N.shape[0] != self.n:
+            N = N.T
+        z = np.zeros_like(N)
+        return np.block([[N, z], [z, N], [np.zeros((1, 2 * N.shape[1]))]])
