@@ -62,6 +62,7 @@ class BenettinResult:
     renorm_interval: float = 0.0
     n_renorm: int = 0
     t_transient: float = 0.0
+    t_align: float = 0.0
     seed: int | None = None
     used_basis: bool = False
     used_weights: bool = False
@@ -72,6 +73,7 @@ class BenettinResult:
 
 def benettin_lle(system: DynamicalSystem, *, d0: float = 1e-8, renorm_interval: float = 0.1,
                  n_renorm: int | None = None, t_total: float | None = None, t_transient: float = 0.0,
+                 t_align: float = 0.0,
                  seed: int | None = 0, rng: np.random.Generator | None = None,
                  project: bool = True) -> BenettinResult:
     """Largest Lyapunov exponent of ``system`` by renormalised two-trajectory divergence.
@@ -88,6 +90,11 @@ def benettin_lle(system: DynamicalSystem, *, d0: float = 1e-8, renorm_interval: 
         Number of intervals, or the total time after the transient (one of them).
     t_transient : float
         Time advanced first and discarded, so the reference starts on the attractor.
+    t_align : float
+        Time, after the transient, whose intervals are left out of the exponent (they still count
+        in ``running``): a random initial perturbation first has to align with the least stable
+        direction, and its early stretch (e.g. of stiff, strongly damped modes) is not the
+        exponent. ``exponent`` is then the mean log stretch per unit time after ``t_align``.
     seed, rng :
         Source of the random initial perturbation direction.
     project : bool
@@ -154,13 +161,19 @@ def benettin_lle(system: DynamicalSystem, *, d0: float = 1e-8, renorm_interval: 
 
     times = renorm_interval * np.arange(1, n_renorm + 1)
     running = np.cumsum(logs) / times
-    nb = 10 if n_renorm >= 20 else 0
+    n_align = int(round(t_align / renorm_interval))
+    if not 0 <= n_align < n_renorm:
+        raise AnalysisInputError(f"t_align = {t_align} leaves no interval of the {n_renorm} to average")
+    kept = logs[n_align:]
+    exponent = float(running[-1]) if n_align == 0 else float(kept.sum() / (renorm_interval * kept.size))
+    nk = kept.size
+    nb = 10 if nk >= 20 else 0
     if nb:
-        batches = logs[: n_renorm - n_renorm % nb].reshape(nb, -1).sum(axis=1) / (renorm_interval * (n_renorm // nb))
+        batches = kept[: nk - nk % nb].reshape(nb, -1).sum(axis=1) / (renorm_interval * (nk // nb))
         stderr = float(batches.std(ddof=1) / np.sqrt(nb))
     else:
         stderr = float("nan")
-    return BenettinResult(exponent=float(running[-1]), times=times, running=running, log_stretch=logs,
+    return BenettinResult(exponent=exponent, times=times, running=running, log_stretch=logs,
                           stderr=stderr, d0=d0, renorm_interval=renorm_interval, n_renorm=n_renorm,
-                          t_transient=t_transient, seed=seed, used_basis=has_basis and project,
+                          t_transient=t_transient, t_align=t_align, seed=seed, used_basis=has_basis and project,
                           used_weights=has_weights)

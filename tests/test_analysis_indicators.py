@@ -107,3 +107,16 @@ def test_benettin_maps():
     r = benettin_lle(ts.LogisticMap(), d0=1e-9, renorm_interval=1, n_renorm=20000, t_transient=100)
     assert r.exponent == pytest.approx(math.log(2), rel=0.01)
     assert r.to_dict()["exponent"] == r.exponent
+
+
+def test_benettin_t_align_drops_the_alignment_intervals():
+    """A perturbation with a fast-decaying component first stretches unlike the exponent;
+    t_align leaves those intervals out of the estimate (they stay in ``running``)."""
+    wn = 2 * np.pi * 1.5
+    full = benettin_lle(ts.DampedOscillator(wn, 0.02), renorm_interval=0.05, t_total=20.0)
+    aligned = benettin_lle(ts.DampedOscillator(wn, 0.02), renorm_interval=0.05, t_total=20.0, t_align=5.0)
+    assert aligned.running.size == full.running.size
+    kept = full.log_stretch[100:]
+    assert aligned.exponent == pytest.approx(kept.sum() / (0.05 * kept.size))
+    with pytest.raises(ValueError):
+        benettin_lle(ts.DampedOscillator(wn, 0.02), renorm_interval=0.05, t_total=1.0, t_align=1.0)

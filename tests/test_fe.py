@@ -197,18 +197,12 @@ def frozen_decay_rate(robot):
     return float(np.mean(rates))
 
 
-def _late_rate(res):
-    half = len(res.log_stretch) // 2
-    return res.log_stretch[half:].sum() / (res.renorm_interval * (len(res.log_stretch) - half))
-
-
 def test_model_based_lle_is_the_least_damped_mode(fe_robot, frozen_decay_rate):
     """Eq. (23) is linear in U: nearby trajectories converge at the slowest modal decay rate."""
     from flexchaos.analysis import benettin_lle
     res = benettin_lle(fe_robot.dynamical_system(t_end=36.0, dt=1e-3), renorm_interval=0.5,
-                       t_total=30.0, t_transient=5.0)
-    assert _late_rate(res) == pytest.approx(frozen_decay_rate, rel=0.02)
-    assert res.exponent < 0
+                       t_total=30.0, t_transient=5.0, t_align=15.0)
+    assert res.exponent == pytest.approx(frozen_decay_rate, rel=0.02)
 
 
 def test_model_based_lle_at_paper_step_is_numerical(fe_robot):
@@ -217,8 +211,8 @@ def test_model_based_lle_at_paper_step_is_numerical(fe_robot):
     is then set by the integrator (≈ −4/(h²|λ|)), not by the structure."""
     from flexchaos.analysis import benettin_lle
     res = benettin_lle(fe_robot.dynamical_system(t_end=36.0, dt=0.01), renorm_interval=0.5,
-                       t_total=30.0, t_transient=5.0)
-    assert -0.1 < _late_rate(res) < 0
+                       t_total=30.0, t_transient=5.0, t_align=15.0)
+    assert -0.1 < res.exponent < 0
 
 
 def test_dynamical_system_state_carries_time(fe_robot):

@@ -196,12 +196,11 @@ def run_report(model="controllable_robot", backends=("fe", "exudyn", "mujoco"), 
             try:
                 system = sim.dynamical_system(t_end=b["t_transient"] + b["t_total"] + 1.0, dt=b["dt"])
                 res = benettin_lle(system, renorm_interval=b["renorm_interval"], t_total=b["t_total"],
-                                   t_transient=b["t_transient"], seed=0)
-                half = len(res.log_stretch) // 2
-                late = float(res.log_stretch[half:].sum() / (res.renorm_interval * (len(res.log_stretch) - half)))
-                S["backends"][name]["mle_model"] = late
-                S["backends"][name]["benettin"] = {"exponent_all": res.exponent, "exponent_second_half": late,
-                                                   "stderr": res.stderr, **{k: v for k, v in b.items()}}
+                                   t_transient=b["t_transient"], t_align=b["t_total"] / 2, seed=0)
+                S["backends"][name]["mle_model"] = res.exponent
+                S["backends"][name]["benettin"] = {"exponent": res.exponent, "running_final": float(res.running[-1]),
+                                                   "stderr": res.stderr, "t_align": res.t_align,
+                                                   **{k: v for k, v in b.items()}}
             except NotImplementedError as exc:
                 S["backends"][name]["mle_model"] = None
                 S["backends"][name]["benettin"] = {"error": str(exc)}
