@@ -44,7 +44,7 @@ class Preset:
     bif_freqs: tuple                     # Fig. 12 [Hz]
     bif_periods: int                     # periods simulated per bifurcation point
     bif_transient_periods: int
-    benettin: dict = field(default_factory=dict)
+    benettin: dict = field(default_factory=dict)         # per backend ("fe") and for the others ("other")
     sweep_backends: tuple = ("fe",)      # backends that run the sweeps (others: main run only)
     n_surrogates: int = 19
 
@@ -52,18 +52,24 @@ class Preset:
 PRESETS = {
     "quick": Preset(t_end=40.0, t_transient=10.0, radii=(0.02, 0.05, 0.08, 0.11), omegas=(0.5, 1.0, 1.5708, 2.0, 3.0),
                     n_poses=8, bif_freqs=tuple(np.round(np.linspace(0.02, 0.16, 8), 4)), bif_periods=30,
-                    bif_transient_periods=10, benettin={"dt": 1e-3, "t_transient": 5.0, "t_total": 20.0,
-                                                        "renorm_interval": 0.5}),
+                    bif_transient_periods=10, benettin={
+                        # fe needs dt <= 1e-3: at 0.01 s its Newmark lets stiff modes ring (docs/fe.md)
+                        "fe": {"dt": 1e-3, "t_transient": 5.0, "t_total": 20.0, "renorm_interval": 0.5},
+                        # exudyn (generalized-alpha) and mujoco (discrete) damp high modes: their own step
+                        "other": {"dt": None, "t_transient": 2.0, "t_total": 8.0, "renorm_interval": 0.5}}),
     "paper": Preset(t_end=200.0, t_transient=20.0, radii=tuple(np.round(np.linspace(0.01, 0.13, 9), 4)),
                     omegas=tuple(np.round(np.linspace(0.25, 3.0, 12), 4)), n_poses=16,
                     bif_freqs=tuple(np.round(np.linspace(0.005, 0.16, 32), 4)), bif_periods=60,
-                    bif_transient_periods=20, benettin={"dt": 1e-3, "t_transient": 5.0, "t_total": 60.0,
-                                                        "renorm_interval": 0.5},
+                    bif_transient_periods=20, benettin={
+                        "fe": {"dt": 1e-3, "t_transient": 5.0, "t_total": 60.0, "renorm_interval": 0.5},
+                        "other": {"dt": None, "t_transient": 5.0, "t_total": 30.0, "renorm_interval": 0.5}},
                     sweep_backends=("fe", "exudyn", "mujoco"), n_surrogates=39),
     # a tiny run of every part, for the tests
     "smoke": Preset(t_end=8.0, t_transient=2.0, radii=(0.03, 0.05), omegas=(1.0, 1.5708), n_poses=3,
                     bif_freqs=(0.1, 0.16), bif_periods=4, bif_transient_periods=1,
-                    benettin={"dt": 1e-3, "t_transient": 1.0, "t_total": 4.0, "renorm_interval": 0.5}, n_surrogates=9),
+                    benettin={"fe": {"dt": 1e-3, "t_transient": 1.0, "t_total": 4.0, "renorm_interval": 0.5},
+                              "other": {"dt": None, "t_transient": 1.0, "t_total": 2.0, "renorm_interval": 0.5}},
+                    n_surrogates=9),
 }
 
 
@@ -192,7 +198,7 @@ def run_report(model="controllable_robot", backends=("fe", "exudyn", "mujoco"), 
     figs["divergence"] = _fig_divergence(ros_all, out)
     for name, sim in sims.items():
         with _Timer(walls, f"{name}: model-based exponent (Benettin)"):
-            b = P.benettin
+            b = P.benettin.get(name, P.benettin["other"])
             try:
                 system = sim.dynamical_system(t_end=b["t_transient"] + b["t_total"] + 1.0, dt=b["dt"])
                 res = benettin_lle(system, renorm_interval=b["renorm_interval"], t_total=b["t_total"],
