@@ -144,7 +144,7 @@ class SerialArm:
         return th
 
     def _check_singular(self, J, t):
-        cond = np.linalg.cond(J)
+        cond = np.linalg.cond(J) if np.all(np.isfinite(J)) else np.inf   # cond's SVD fails on NaN/inf
         if not np.isfinite(cond) or cond > self.model.ik.max_condition:
             raise KinematicsError(f"singular Jacobian at t = {t:.4g} s (condition number {cond:.3g})")
 

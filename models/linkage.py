@@ -246,7 +246,7 @@ class Linkage:
         return q
 
     def _check_jacobian(self, J, t):
-        cond = np.linalg.cond(J)
+        cond = np.linalg.cond(J) if np.all(np.isfinite(J)) else np.inf   # cond's SVD fails on NaN/inf
         if not np.isfinite(cond) or cond > 1e10:
             raise KinematicsError(f"the linkage is at a singular (dead-centre) pose at t = {t:.4g} s "
                                   f"(constraint Jacobian condition number {cond:.3g})")
@@ -288,7 +288,10 @@ class Linkage:
             raise KinematicsError(f"the linkage jumps to another assembly mode near t = {t[k]:.4g} s "
                                   f"(refine the time grid or check the motion)")
         _, J = self._residual_jacobian(Q, points, drivers, values)
-        cond = np.linalg.cond(J)
+        finite = np.isfinite(J).all(axis=(1, 2))         # cond's SVD fails on NaN/inf
+        cond = np.full(N, np.inf)
+        if finite.any():
+            cond[finite] = np.linalg.cond(J[finite])
         if not np.all(np.isfinite(cond)) or cond.max() > 1e10:
             k = int(np.argmax(np.where(np.isfinite(cond), cond, np.inf)))
             raise KinematicsError(f"the linkage is at a singular (dead-centre) pose at t = {t[k]:.4g} s "

@@ -117,7 +117,8 @@ def _problems(exc: ValidationError) -> list[tuple[str, str]]:
             "model_type": f"must be a mapping of fields, got {inp!r}",
             "model_attributes_type": f"must be a mapping of fields, got {inp!r}",
             "tuple_type": f"must be a list, got {inp!r}",
-            "too_short": f"must have {ctx.get('min_length')} items, got {ctx.get('actual_length')}",
+            "too_short": f"must have at least {ctx.get('min_length')} item{'s' if ctx.get('min_length') != 1 else ''}, "
+                         f"got {ctx.get('actual_length')}",
             "too_long": f"must have at most {ctx.get('max_length')} items, got {ctx.get('actual_length')}",
             "literal_error": f"must be one of {ctx.get('expected')}, got {inp!r}",
             "string_pattern_mismatch": f"must be a name (letters, digits, _), got {inp!r}",

@@ -159,10 +159,10 @@ class SerialLink(_Base):
 class SerialChain(_Base):
     """The serial (DH) view of the arm, Eq. (1)-(2): A_i = Rz(θ) Tz(d) Tx(a) Rx(α)."""
 
-    dh: list[DHRow]
+    dh: list[DHRow] = Field(min_length=1)
     active: list[Annotated[int, Field(ge=1)]] = Field(description="DH joints solved by the planar IK (1-based)")
     fixed_deg: dict[int, Finite] = Field(default_factory=dict, description="DH joints held at a constant angle")
-    links: list[SerialLink]
+    links: list[SerialLink] = Field(min_length=1, description="at least one: the links drive the motors")
     tool: str = Field(description="linkage point that is the DH end frame (wrist tip)")
 
     @field_validator("tool")
