@@ -3,7 +3,7 @@
 Members joined by ``rigid`` joints form one rigid *body*. Body b has coordinates
 (x_b, y_b, φ_b): the plane position of its frame origin (the start of its first member) and the
 angle of its frame (along that member). Constraints: pins and ground pins make two points
-coincide; drivers fix absolute member angles — the motors (``drive="motors"``) or the serial
+coincide; a slider keeps a point on a ground line (one equation); drivers fix absolute member angles — the motors (``drive="motors"``) or the serial
 links of the DH chain (``drive="serial"``, used to find the motor angles from θ). The system is
 square for a well-posed mechanism; it is solved by Newton (positions) and two linear solves
 (velocities, accelerations): Φ_q q̇ = −Φ_t, Φ_q q̈ = γ.
@@ -122,8 +122,10 @@ class Linkage:
 
     # ------------------------------------------------------------------ constraints
     def _constraints(self, drive: str):
-        """Lists of point constraints (body_a, ra, body_b or -1, rb or ground) and angle drivers
-        (body, offset, key) where key names the driver (motor name or serial link index)."""
+        """Lists of point constraints (body_a, ra, body_b or -1, rb or ground, normal) and angle
+        drivers (body, offset, key) where key names the driver (motor name or serial link index).
+        ``normal`` is None for two coincident points (two equations) and the unit normal of the
+        line for a slider (one equation: normal · (point − ground) = 0)."""
         points, drivers = [], []
         for j in self.model.linkage.joints:
             if j.type in ("pin",):
@@ -131,17 +133,21 @@ class Linkage:
                 bb, rb = self.local_point(j.b)
                 if ba == bb:
                     raise ModelError([("linkage.joints", f"pin {j.name!r} joins two points of one rigid body")])
-                points.append((ba, ra, bb, rb))
+                points.append((ba, ra, bb, rb, None))
+            elif j.type == "slider":
+                ba, ra = self.local_point(j.a)
+                ax = np.radians(j.axis_deg)
+                points.append((ba, ra, -1, self.ground[j.ground], np.array([-np.sin(ax), np.cos(ax)])))
             elif j.type in ("ground_pin", "motor"):
                 ba, ra = self.local_point(j.a)
-                points.append((ba, ra, -1, self.ground[j.ground]))
+                points.append((ba, ra, -1, self.ground[j.ground], None))
                 if j.type == "motor" and drive == "motors":
                     member = parse_point(j.a)[0]
                     drivers.append((ba, self.layout[member].angle, j.name))
         if drive == "serial":
             for i, link in enumerate(self.model.serial.links):
                 drivers.append((self.body_of[link.member], self.layout[link.member].angle, i))
-        n_eq = 2 * len(points) + len(drivers)
+        n_eq = sum(2 if p[4] is None else 1 for p in points) + len(drivers)
         if n_eq != self.nq:
             raise ModelError([("linkage", f"the linkage has {self.nq} body coordinates but {n_eq} constraint "
                                           f"equations with drive={drive!r}: the mechanism is not exactly determined "
@@ -158,7 +164,16 @@ class Linkage:
         F = np.zeros((N, nq))
         J = np.zeros((N, nq, nq))
         row = 0
-        for ba, ra, bb, rb in points:
+        for ba, ra, bb, rb, nrm in points:
+            if nrm is not None:     # slider: n · (x_a + R r_a − ground) = 0
+                phi = q[:, 3 * ba + 2]
+                c, s = np.cos(phi), np.sin(phi)
+                rx, ry = c * ra[0] - s * ra[1], s * ra[0] + c * ra[1]
+                F[:, row] = nrm[0] * (q[:, 3 * ba] + rx - rb[0]) + nrm[1] * (q[:, 3 * ba + 1] + ry - rb[1])
+                J[:, row, 3 * ba], J[:, row, 3 * ba + 1] = nrm[0], nrm[1]
+                J[:, row, 3 * ba + 2] = -nrm[0] * ry + nrm[1] * rx
+                row += 1
+                continue
             for body, r, sign in ((ba, ra, 1.0), (bb, rb, -1.0)):
                 if body < 0:
                     F[:, row:row + 2] -= r
@@ -184,7 +199,13 @@ class Linkage:
         q, qd = np.atleast_2d(q), np.atleast_2d(qd)
         g = np.zeros(q.shape)
         row = 0
-        for ba, ra, bb, rb in points:
+        for ba, ra, bb, rb, nrm in points:
+            if nrm is not None:
+                phi, w2 = q[:, 3 * ba + 2], qd[:, 3 * ba + 2] ** 2
+                c, s = np.cos(phi), np.sin(phi)
+                g[:, row] = w2 * (nrm[0] * (c * ra[0] - s * ra[1]) + nrm[1] * (s * ra[0] + c * ra[1]))
+                row += 1
+                continue
             for body, r, sign in ((ba, ra, 1.0), (bb, rb, -1.0)):
                 if body < 0:
                     continue
@@ -214,7 +235,9 @@ class Linkage:
         placed = set()
         points, _ = self._constraints(drive)
         for _ in range(self.n_bodies + 1):
-            for ba, ra, bb, rb in points:
+            for ba, ra, bb, rb, nrm in points:
+                if nrm is not None:
+                    continue
                 if bb < 0 and ba not in placed:
                     q[3 * ba:3 * ba + 2] = rb - rot(q[3 * ba + 2]) @ ra
                     placed.add(ba)
@@ -259,7 +282,8 @@ class Linkage:
     def solve_motion(self, t, values, rates, accs, drive="motors", guess=None) -> "LinkageMotion":
         """Positions, velocities and accelerations of all bodies along driver histories
         (N × n_drivers). Newton runs on the whole batch of times at once, started from
-        ``guess`` (N × nq or nq) or from the solution at the first time; a branch jump between
+        ``guess`` (N × nq or nq) or from the solution at the first time (continued from sample
+        to sample when the drivers move by more than 0.5 rad); a branch jump between
         neighbouring samples is an error."""
         t = np.asarray(t, float)
         N = t.size
@@ -268,6 +292,10 @@ class Linkage:
         if guess is None or np.ndim(guess) == 1:
             q0 = self.solve_position(values[0], drive, guess, t[0])
             Q = np.tile(q0, (N, 1))
+            if N > 1 and np.ptp(values) > 0.5:   # large driver motion: continuation from sample to sample
+                for k in range(1, N):
+                    pred = Q[k - 1] if k == 1 else 2 * Q[k - 1] - Q[k - 2]
+                    Q[k] = self.solve_position(values[k], drive, pred, t[k])
         else:
             Q = np.array(guess, float).reshape(N, self.nq)
         for _ in range(60):

@@ -60,6 +60,7 @@ class Member(_Base):
     elements: Annotated[int, Field(ge=1, le=200)] = Field(1, description="meshing hint (elements along the member)")
     area: Optional[PositiveFloat] = None
     second_moment: Optional[PositiveFloat] = None
+    rigid: bool = Field(False, description="a rigid member (no elastic deformation), e.g. a driven crank")
     source: Optional[str] = Field(None, description="where the numbers come from")
 
     @model_validator(mode="after")
@@ -86,14 +87,17 @@ class Joint(_Base):
     ``angle_deg`` (counter-clockwise) from member a's.
     ``ground_pin``: a member point pinned to a ground point.
     ``motor``: a member point clamped to a motor shaft at a ground point; the motor sets the
-    member's absolute angle (locked for modes, prescribed along a motion)."""
+    member's absolute angle (locked for modes, prescribed along a motion).
+    ``slider``: a member point moves along the line through a ground point at ``axis_deg``
+    (counter-clockwise from x), rotation free; ``bearing_mass`` is then the slider block's mass."""
 
     name: Name
-    type: Literal["pin", "rigid", "ground_pin", "motor"]
+    type: Literal["pin", "rigid", "ground_pin", "motor", "slider"]
     a: str
     b: Optional[str] = None
     ground: Optional[Name] = None
     angle_deg: Optional[Finite] = None
+    axis_deg: Optional[Finite] = Field(None, description="slider axis direction [deg]")
     bearing_mass: Optional[NonNegFloat] = Field(None, description="lumped mass at this hinge [kg]; default from model.bearings")
 
     @field_validator("a", "b")
@@ -118,6 +122,9 @@ class Joint(_Base):
             raise ValueError("a 'rigid' joint needs 'angle_deg'")
         if self.type != "rigid" and self.angle_deg is not None:
             raise ValueError(f"'angle_deg' applies only to rigid joints, not '{self.type}'")
+        if (self.type == "slider") != (self.axis_deg is not None):
+            raise ValueError("a 'slider' joint needs 'axis_deg'" if self.type == "slider"
+                             else f"'axis_deg' applies only to slider joints, not '{self.type}'")
         return self
 
 
@@ -404,7 +411,7 @@ class RobotModel(_Base):
         return self.material.youngs_modulus * self.area(m)
 
     def hinge_mass(self, j: Joint) -> float:
-        if j.type not in ("pin", "ground_pin"):
+        if j.type not in ("pin", "ground_pin", "slider"):
             return 0.0
         return j.bearing_mass if j.bearing_mass is not None else self.bearings.mass_per_hinge
 
