@@ -39,17 +39,34 @@ class RunSettings:
         return asdict(self)
 
 
+def model_features(model: RobotModel) -> set:
+    """Optional model features a backend must support to build ``model``."""
+    out = set()
+    if any(j.type == "slider" for j in model.linkage.joints):
+        out.add("slider")
+    if any(m.rigid for m in model.members):
+        out.add("rigid_members")
+    return out
+
+
 class Simulator(ABC):
     """One backend built on one model.
 
-    Subclasses set ``name``, ``engines`` (package names recorded in provenance) and
-    ``methods`` (integrators accepted by ``simulate``; the first is the default)."""
+    Subclasses set ``name``, ``engines`` (package names recorded in provenance),
+    ``methods`` (integrators accepted by ``simulate``; the first is the default) and
+    ``features``: the optional model features they can build (``"slider"`` joints,
+    ``"rigid_members"``); a model that needs another is refused with a clear error."""
 
     name: ClassVar[str]
     engines: ClassVar[tuple[str, ...]] = ()
     methods: ClassVar[tuple[str, ...]] = ("default",)
+    features: ClassVar[frozenset] = frozenset()
 
     def __init__(self, model: RobotModel, **options):
+        missing = sorted(model_features(model) - self.features)
+        if missing:
+            raise FlexchaosError(f"backend {self.name!r} cannot build model {model.name!r} yet: it needs "
+                                 f"{', '.join(missing)}, which this backend does not support")
         self.model = model
         self.options = options
 

@@ -51,6 +51,15 @@ def element_matrices(L: float, rhoA: float, EA: float, EI: float):
     return 0.5 * (m + m.T), 0.5 * (k + k.T)
 
 
+def geometric_matrix(L: float):
+    """Local geometric stiffness per unit axial force, ∫N_B′N_B′ᵀ dx̄ (8 × 8): the work of a
+    tension N on the transverse slopes, N∫w′δw′ (zero for the axial coordinates)."""
+    _, NB = shape_coefficients(L)
+    d = [P.polyder(r) if r.any() else np.zeros(1) for r in NB]
+    g = np.array([[P.polyval(1.0, P.polyint(P.polymul(a, b))) for b in d] for a in d]) / L
+    return 0.5 * (g + g.T)
+
+
 def shape_values(L: float, e: float):
     """N_A(e), N_B(e) and their x̄-derivatives N_B'(e), at one station (each length 8)."""
     NA, NB = shape_coefficients(L)

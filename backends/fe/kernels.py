@@ -4,7 +4,12 @@ The instantaneous-structure assumption of the paper (assumption 3) is applied at
 integrator evaluates: M(t), K(t) and F(t) = M(t)(G − Ü_r(t)) are assembled from the element
 angles at that time (Eq. 19-22); C = αM + βK. The dense systems are small (≈40 coordinates) and
 symmetric positive definite, so each step is one Cholesky factorisation and two triangular
-solves, written out here to avoid per-call overhead."""
+solves, written out here to avoid per-call overhead.
+
+Geometric stiffness (option, ``geo``): at every evaluated pose the quasi-static solution
+K U_s = F under the rigid inertia (and gravity) loads gives each element's axial force
+N_e = (EA/L)(u_B − u_A) (element axes), and K gains Σ N_e ∫N_B′N_B′ᵀ — for a spinning beam the
+centrifugal stiffening that the paper's KED model lacks."""
 
 from __future__ import annotations
 
@@ -75,6 +80,36 @@ def assemble(mbar, kbar, edofs, enodes, node_dofs, lump_nodes, lump_mass,
 
 
 @njit(cache=True)
+def add_geometric(gbar, eal, edofs, cphi, sphi, K, F, Kw, us, ke):
+    """K += Σ_e N_e Rᵀ gbar_e R with N_e from the quasi-static solution K U_s = F; False if K is
+    not positive definite."""
+    n = K.shape[0]
+    for i in range(n):
+        for j in range(n):
+            Kw[i, j] = K[i, j]
+    if not cholesky(Kw):
+        return False
+    cho_solve(Kw, F, us)
+    for e in range(gbar.shape[0]):
+        c, s = cphi[e], sphi[e]
+        u = np.zeros(8)
+        for i in range(8):
+            if edofs[e, i] >= 0:
+                u[i] = us[edofs[e, i]]
+        N = eal[e] * ((c * u[4] + s * u[5]) - (c * u[0] + s * u[1]))
+        _rotate(gbar[e], c, s, ke)
+        for i in range(8):
+            gi = edofs[e, i]
+            if gi < 0:
+                continue
+            for j in range(8):
+                gj = edofs[e, j]
+                if gj >= 0:
+                    K[gi, gj] += N * ke[i, j]
+    return True
+
+
+@njit(cache=True)
 def cholesky(A):
     """In-place lower Cholesky factor of a symmetric positive-definite matrix; False if not SPD."""
     n = A.shape[0]
@@ -120,7 +155,7 @@ def _matvec(A, x, out):
 
 
 @njit(cache=True)
-def newmark(mbar, kbar, edofs, enodes, node_dofs, lump_nodes, lump_mass,
+def newmark(mbar, kbar, edofs, enodes, node_dofs, lump_nodes, lump_mass, gbar, eal, geo,
             cphi, sphi, acc, gx, gy, alpha, beta_r, h, nb, ng, bound, k0, k1, U, V, A):
     """Newmark-β from grid index k0 (state U, V, A[k0] given) to k1; row k of cphi/sphi/acc is
     the pose at t_k. Returns −1, or the step index where the response blew up / the effective
@@ -129,6 +164,7 @@ def newmark(mbar, kbar, edofs, enodes, node_dofs, lump_nodes, lump_mass,
     M = np.empty((n, n)); K = np.empty((n, n)); F = np.empty(n)
     me = np.empty((8, 8)); ke = np.empty((8, 8)); ae = np.empty(8)
     Keff = np.empty((n, n)); rhs = np.empty(n); tmp = np.empty(n); tmp2 = np.empty(n); x = np.empty(n)
+    Kw = np.empty((n, n)); us = np.empty(n)
     a0 = 1.0 / (nb * h * h); a1 = ng / (nb * h); a2 = 1.0 / (nb * h)
     a3 = 1.0 / (2.0 * nb) - 1.0; a4 = ng / nb - 1.0; a5 = 0.5 * h * (ng / nb - 2.0)
     cm = a0 + a1 * alpha
@@ -136,6 +172,8 @@ def newmark(mbar, kbar, edofs, enodes, node_dofs, lump_nodes, lump_mass,
     for k in range(k0 + 1, k1 + 1):
         assemble(mbar, kbar, edofs, enodes, node_dofs, lump_nodes, lump_mass,
                  cphi[k], sphi[k], acc[k], gx, gy, M, K, F, me, ke, ae)
+        if geo and not add_geometric(gbar, eal, edofs, cphi[k], sphi[k], K, F, Kw, us, ke):
+            return k
         for i in range(n):
             for j in range(n):
                 Keff[i, j] = ck * K[i, j] + cm * M[i, j]
@@ -185,10 +223,12 @@ def _interp_pose(phi, phid, acc, k, tau, h, cphi, sphi, acc_out):
 
 
 @njit(cache=True)
-def _rhs(mbar, kbar, edofs, enodes, node_dofs, lump_nodes, lump_mass, cphi, sphi, accs, gx, gy,
-         alpha, beta_r, u, v, du, dv, M, K, F, me, ke, ae, tmp, tmp2):
+def _rhs(mbar, kbar, edofs, enodes, node_dofs, lump_nodes, lump_mass, gbar, eal, geo, cphi, sphi, accs, gx, gy,
+         alpha, beta_r, u, v, du, dv, M, K, F, me, ke, ae, tmp, tmp2, Kw, us):
     assemble(mbar, kbar, edofs, enodes, node_dofs, lump_nodes, lump_mass,
              cphi, sphi, accs, gx, gy, M, K, F, me, ke, ae)
+    if geo and not add_geometric(gbar, eal, edofs, cphi, sphi, K, F, Kw, us, ke):
+        return False
     n = u.shape[0]
     _matvec(M, v, tmp)
     _matvec(K, v, tmp2)
@@ -205,42 +245,42 @@ def _rhs(mbar, kbar, edofs, enodes, node_dofs, lump_nodes, lump_mass, cphi, sphi
 
 
 @njit(cache=True)
-def rk4(mbar, kbar, edofs, enodes, node_dofs, lump_nodes, lump_mass,
+def rk4(mbar, kbar, edofs, enodes, node_dofs, lump_nodes, lump_mass, gbar, eal, geo,
         phi, phid, acc, gx, gy, alpha, beta_r, h, nsub, bound, k0, k1, U, V, A):
     """Classical RK4 from grid index k0 (state U, V[k0] given) to k1 with ``nsub`` substeps per
     grid step; the pose data are interpolated in time between grid points."""
     n = U.shape[1]
     M = np.empty((n, n)); K = np.empty((n, n)); F = np.empty(n)
     me = np.empty((8, 8)); ke = np.empty((8, 8)); ae = np.empty(8)
-    tmp = np.empty(n); tmp2 = np.empty(n)
+    tmp = np.empty(n); tmp2 = np.empty(n); Kw = np.empty((n, n))
     cphi = np.empty(phi.shape[1]); sphi = np.empty(phi.shape[1])
     accs = np.empty((acc.shape[1], 4))
     u = U[k0].copy(); v = V[k0].copy()
     k1u = np.empty(n); k1v = np.empty(n); k2u = np.empty(n); k2v = np.empty(n)
     k3u = np.empty(n); k3v = np.empty(n); k4u = np.empty(n); k4v = np.empty(n)
-    us = np.empty(n); vs = np.empty(n)
+    us = np.empty(n); vs = np.empty(n); usg = np.empty(n)
     hs = h / nsub
     for k in range(k0 + 1, k1 + 1):
         for m in range(nsub):
             tau0 = m / nsub
             _interp_pose(phi, phid, acc, k - 1, tau0, h, cphi, sphi, accs)
-            if not _rhs(mbar, kbar, edofs, enodes, node_dofs, lump_nodes, lump_mass, cphi, sphi, accs, gx, gy,
-                        alpha, beta_r, u, v, k1u, k1v, M, K, F, me, ke, ae, tmp, tmp2):
+            if not _rhs(mbar, kbar, edofs, enodes, node_dofs, lump_nodes, lump_mass, gbar, eal, geo, cphi, sphi, accs, gx, gy,
+                        alpha, beta_r, u, v, k1u, k1v, M, K, F, me, ke, ae, tmp, tmp2, Kw, usg):
                 return k
             _interp_pose(phi, phid, acc, k - 1, tau0 + 0.5 / nsub, h, cphi, sphi, accs)
             for i in range(n):
                 us[i] = u[i] + 0.5 * hs * k1u[i]; vs[i] = v[i] + 0.5 * hs * k1v[i]
-            _rhs(mbar, kbar, edofs, enodes, node_dofs, lump_nodes, lump_mass, cphi, sphi, accs, gx, gy,
-                 alpha, beta_r, us, vs, k2u, k2v, M, K, F, me, ke, ae, tmp, tmp2)
+            _rhs(mbar, kbar, edofs, enodes, node_dofs, lump_nodes, lump_mass, gbar, eal, geo, cphi, sphi, accs, gx, gy,
+                 alpha, beta_r, us, vs, k2u, k2v, M, K, F, me, ke, ae, tmp, tmp2, Kw, usg)
             for i in range(n):
                 us[i] = u[i] + 0.5 * hs * k2u[i]; vs[i] = v[i] + 0.5 * hs * k2v[i]
-            _rhs(mbar, kbar, edofs, enodes, node_dofs, lump_nodes, lump_mass, cphi, sphi, accs, gx, gy,
-                 alpha, beta_r, us, vs, k3u, k3v, M, K, F, me, ke, ae, tmp, tmp2)
+            _rhs(mbar, kbar, edofs, enodes, node_dofs, lump_nodes, lump_mass, gbar, eal, geo, cphi, sphi, accs, gx, gy,
+                 alpha, beta_r, us, vs, k3u, k3v, M, K, F, me, ke, ae, tmp, tmp2, Kw, usg)
             _interp_pose(phi, phid, acc, k - 1, tau0 + 1.0 / nsub, h, cphi, sphi, accs)
             for i in range(n):
                 us[i] = u[i] + hs * k3u[i]; vs[i] = v[i] + hs * k3v[i]
-            _rhs(mbar, kbar, edofs, enodes, node_dofs, lump_nodes, lump_mass, cphi, sphi, accs, gx, gy,
-                 alpha, beta_r, us, vs, k4u, k4v, M, K, F, me, ke, ae, tmp, tmp2)
+            _rhs(mbar, kbar, edofs, enodes, node_dofs, lump_nodes, lump_mass, gbar, eal, geo, cphi, sphi, accs, gx, gy,
+                 alpha, beta_r, us, vs, k4u, k4v, M, K, F, me, ke, ae, tmp, tmp2, Kw, usg)
             big = False
             for i in range(n):
                 u[i] += hs / 6.0 * (k1u[i] + 2 * k2u[i] + 2 * k3u[i] + k4u[i])
@@ -251,19 +291,23 @@ def rk4(mbar, kbar, edofs, enodes, node_dofs, lump_nodes, lump_mass,
                 return k
         # acceleration at the grid time, from the state (k4 stage is at this pose)
         _interp_pose(phi, phid, acc, k, 0.0, h, cphi, sphi, accs)
-        _rhs(mbar, kbar, edofs, enodes, node_dofs, lump_nodes, lump_mass, cphi, sphi, accs, gx, gy,
-             alpha, beta_r, u, v, k1u, k1v, M, K, F, me, ke, ae, tmp, tmp2)
+        _rhs(mbar, kbar, edofs, enodes, node_dofs, lump_nodes, lump_mass, gbar, eal, geo, cphi, sphi, accs, gx, gy,
+             alpha, beta_r, u, v, k1u, k1v, M, K, F, me, ke, ae, tmp, tmp2, Kw, usg)
         for i in range(n):
             U[k, i] = u[i]; V[k, i] = v[i]; A[k, i] = k1v[i]
     return OK
 
 
-def assemble_pose(mesh, cphi, sphi, acc, g):
-    """M, K, F at one pose (numpy arrays) — for modes, static states and tests."""
+def assemble_pose(mesh, cphi, sphi, acc, g, geometric=False):
+    """M, K, F at one pose (numpy arrays) — for modes, static states and tests; ``geometric``
+    adds the geometric stiffness of the quasi-static axial forces."""
     n = mesh.n_dof
     M, K, F = np.zeros((n, n)), np.zeros((n, n)), np.zeros(n)
     assemble(mesh.mbar, mesh.kbar, mesh.element_dofs, mesh.elem_nodes, mesh.node_dofs,
              mesh.lumped_nodes, mesh.lumped_mass, np.ascontiguousarray(cphi), np.ascontiguousarray(sphi),
              np.ascontiguousarray(acc), float(g[0]), float(g[1]), M, K, F,
              np.empty((8, 8)), np.empty((8, 8)), np.empty(8))
+    if geometric and not add_geometric(mesh.gbar, mesh.ea_l, mesh.element_dofs, np.ascontiguousarray(cphi),
+                                       np.ascontiguousarray(sphi), K, F, np.empty((n, n)), np.empty(n), np.empty((8, 8))):
+        raise np.linalg.LinAlgError("fe: the stiffness matrix is not positive definite")
     return M, K, F

@@ -6,6 +6,7 @@ attach. Each *member node* (member, station) carries four global coordinates
 shared or fixed by the joints:
 
 * translation: shared by the points of a pin or rigid joint; fixed by a ground pin or motor;
+  the component normal to a slider's axis is fixed (axes along x or y only);
 * rotation: shared across a rigid joint; fixed at a motor clamp (motors locked/prescribed);
 * curvature: continuous inside a member; at a member end it is zero (moment-free) at pins and
   free ends, and a coordinate of its own at rigid joints and motor clamps (the moment there is
@@ -13,7 +14,10 @@ shared or fixed by the joints:
   it across collinear rigid joints instead, which reproduces the paper's count of 42.
 
 The connectivity ("coordinate harmony") matrices B_i of Eq. (22) are the integer maps
-``element_dofs`` from the 8 element coordinates to the free coordinates (−1 = fixed)."""
+``element_dofs`` from the 8 element coordinates to the free coordinates (−1 = fixed).
+
+A ``rigid`` member must carry a motor clamp: its motion is then prescribed entirely, so all its
+coordinates are fixed (and its mass, moving rigidly, does not enter the elastic equations)."""
 
 from __future__ import annotations
 
@@ -21,9 +25,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ...errors import SimulationError
 from ...models.linkage import Linkage
 from ...models.schema import RobotModel, parse_point
-from .element import element_matrices
+from .element import element_matrices, geometric_matrix
 
 
 @dataclass
@@ -38,6 +43,8 @@ class Mesh:
     elem_length: np.ndarray
     mbar: np.ndarray                          # (n_el, 8, 8) local consistent mass
     kbar: np.ndarray                          # (n_el, 8, 8) local stiffness
+    gbar: np.ndarray                          # (n_el, 8, 8) local geometric stiffness per unit tension
+    ea_l: np.ndarray                          # (n_el,) EA / L (axial force per unit elongation)
     lumped_nodes: np.ndarray                  # member node ids carrying a hinge mass
     lumped_mass: np.ndarray
     dof_labels: list = field(default_factory=list)
@@ -71,7 +78,7 @@ def build_mesh(model: RobotModel, refine: int = 1, moment_free_ends: bool = True
                 member, s = parse_point(ref)
                 stations[member].add(s)
     node_members, node_station, node_index = [], [], {}
-    elem_nodes, elem_member, elem_len, mbar, kbar = [], [], [], [], []
+    elem_nodes, elem_member, elem_len, mbar, kbar, gbar, ea_l = [], [], [], [], [], [], []
     for m in model.members:
         st = sorted(stations[m.name])
         # merge stations closer than 1e-12 (a joint at a meshing station)
@@ -94,6 +101,8 @@ def build_mesh(model: RobotModel, refine: int = 1, moment_free_ends: bool = True
             elem_len.append(L)
             mbar.append(me)
             kbar.append(ke)
+            gbar.append(geometric_matrix(L))
+            ea_l.append(EA / L)
 
     def nid(ref):
         member, s = parse_point(ref)
@@ -117,7 +126,7 @@ def build_mesh(model: RobotModel, refine: int = 1, moment_free_ends: bool = True
         if ra != rb:
             parent[rb] = ra
 
-    fixed = set()
+    fixed, fixed_comp = set(), []    # whole coordinates; single translation components (sliders)
     clamped_ends = set()   # member nodes whose curvature is a coordinate (rigid joint / motor)
     for j in joints:
         a = nid(j.a)
@@ -132,11 +141,25 @@ def build_mesh(model: RobotModel, refine: int = 1, moment_free_ends: bool = True
                 union(("C", a), ("C", b))
         elif j.type == "ground_pin":
             fixed.add(("T", a))
+        elif j.type == "slider":
+            ax = j.axis_deg % 180.0
+            if min(ax, abs(ax - 90.0), 180.0 - ax) > 1e-9:
+                raise SimulationError(f"fe: slider {j.name!r}: only axes along x or y are supported, got {j.axis_deg} deg")
+            fixed_comp.append((("T", a), 1 if abs(ax - 90.0) > 1e-9 else 0))
         elif j.type == "motor":
             fixed.add(("T", a))
             fixed.add(("R", a))
             clamped_ends.add(a)
+    motor_members = {parse_point(j.a)[0] for j in joints if j.type == "motor"}
+    for m in model.members:
+        if m.rigid:
+            if m.name not in motor_members:
+                raise SimulationError(f"fe: rigid member {m.name!r} must be clamped to a motor (its motion is then prescribed)")
+            for i, (mm, _) in enumerate(zip(node_members, node_station)):
+                if mm == m.name:
+                    fixed.update((("T", i), ("R", i), ("C", i)))
     fixed_roots = {find(k) for k in fixed}
+    fixed_comp = {(find(k), c) for k, c in fixed_comp}
     node_dofs = -np.ones((n_nodes, 4), dtype=np.int64)
     index, labels = {}, []
     for i in range(n_nodes):
@@ -144,7 +167,7 @@ def build_mesh(model: RobotModel, refine: int = 1, moment_free_ends: bool = True
         keys = [("T", i), ("T", i), ("R", i), ("C", i)]
         for c, key in enumerate(keys):
             root = find(key)
-            if root in fixed_roots:
+            if root in fixed_roots or (c < 2 and (root, c) in fixed_comp):
                 continue
             if c == 3 and end and moment_free_ends and i not in clamped_ends:
                 continue
@@ -161,7 +184,8 @@ def build_mesh(model: RobotModel, refine: int = 1, moment_free_ends: bool = True
             lumped_mass.append(mass)
     return Mesh(model, len(index), node_members, np.array(node_station), node_dofs,
                 np.array(elem_nodes, dtype=np.int64), elem_member, np.array(elem_len),
-                np.array(mbar), np.array(kbar), np.array(lumped_nodes, dtype=np.int64),
+                np.array(mbar), np.array(kbar), np.array(gbar), np.array(ea_l),
+                np.array(lumped_nodes, dtype=np.int64),
                 np.array(lumped_mass, float), labels)
 
 

@@ -52,16 +52,22 @@ def rk4_stable_step(lam: np.ndarray) -> float:
 class FESimulator(Simulator):
     """Options: ``refine`` (elements per meshing hint, default 1), ``moment_free_ends``
     (w'' = 0 at pins and free ends, default True), ``share_collinear_curvature`` (default False),
-    ``divergence_bound`` [m or rad] (default 1.0), ``rk4_max_substeps`` (default 2e7)."""
+    ``divergence_bound`` [m or rad] (default 1.0), ``rk4_max_substeps`` (default 2e7),
+    ``geometric_stiffness`` (default False, the paper's model: add the geometric stiffness of the
+    quasi-static axial forces under the rigid inertia loads, re-assembled at every pose; see
+    :mod:`.kernels`)."""
 
     name = "fe"
     methods = ("newmark", "rk4")
+    features = frozenset({"slider", "rigid_members"})
 
     def __init__(self, model, *, refine: int = 1, moment_free_ends: bool = True,
                  share_collinear_curvature: bool = False, divergence_bound: float = 1.0,
-                 rk4_max_substeps: int = 20_000_000, verbose: bool = True):
+                 rk4_max_substeps: int = 20_000_000, geometric_stiffness: bool = False, verbose: bool = True):
         super().__init__(model, refine=refine, moment_free_ends=moment_free_ends,
-                         share_collinear_curvature=share_collinear_curvature)
+                         share_collinear_curvature=share_collinear_curvature,
+                         **({"geometric_stiffness": True} if geometric_stiffness else {}))
+        self.geometric = bool(geometric_stiffness)
         if int(refine) < 1:
             raise SimulationError(f"fe: refine must be >= 1, got {refine}")
         self.mesh = build_mesh(model, int(refine), moment_free_ends, share_collinear_curvature)
@@ -88,7 +94,7 @@ class FESimulator(Simulator):
         """M, K, F (gravity only, motors locked) at a frozen pose."""
         pm = pose_motion(self.model, pose, self.linkage)
         phi, _, acc, _ = self._kin(pm)
-        return kernels.assemble_pose(self.mesh, np.cos(phi[0]), np.sin(phi[0]), acc[0], self.g)
+        return kernels.assemble_pose(self.mesh, np.cos(phi[0]), np.sin(phi[0]), acc[0], self.g, self.geometric)
 
     def modes(self, pose=None, n: int = 6) -> xr.Dataset:
         M, K, _ = self.matrices(pose)
@@ -111,7 +117,7 @@ class FESimulator(Simulator):
 
     def initial_state(self, phi0, acc0):
         n = self.n_dof
-        M, K, F = kernels.assemble_pose(self.mesh, np.cos(phi0), np.sin(phi0), acc0, self.g)
+        M, K, F = kernels.assemble_pose(self.mesh, np.cos(phi0), np.sin(phi0), acc0, self.g, self.geometric)
         if self.model.solver.initial_state == "static":
             return np.linalg.solve(K, F), np.zeros(n)
         return np.zeros(n), np.zeros(n)
@@ -119,14 +125,14 @@ class FESimulator(Simulator):
     def _args(self):
         m = self.mesh
         return (m.mbar, m.kbar, np.ascontiguousarray(m.element_dofs), m.elem_nodes, m.node_dofs,
-                m.lumped_nodes, m.lumped_mass)
+                m.lumped_nodes, m.lumped_mass, m.gbar, m.ea_l, self.geometric)
 
     def _accel(self, phi, acc, U, V):
-        M, K, F = kernels.assemble_pose(self.mesh, np.cos(phi), np.sin(phi), acc, self.g)
+        M, K, F = kernels.assemble_pose(self.mesh, np.cos(phi), np.sin(phi), acc, self.g, self.geometric)
         return np.linalg.solve(M, F - self.alpha * M @ V - self.beta * K @ V - K @ U)
 
     def rk4_substeps(self, phi0, acc0, dt) -> tuple[int, float]:
-        M, K, _ = kernels.assemble_pose(self.mesh, np.cos(phi0), np.sin(phi0), acc0, self.g)
+        M, K, _ = kernels.assemble_pose(self.mesh, np.cos(phi0), np.sin(phi0), acc0, self.g, self.geometric)
         n = self.n_dof
         Minv = np.linalg.inv(M)
         Asys = np.block([[np.zeros((n, n)), np.eye(n)],
