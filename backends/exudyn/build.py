@@ -16,7 +16,13 @@ Joints:
   by that angle);
 * ``motor``: a hub (``NodeRigidBody2D``, all three coordinates prescribed by
   ``ObjectConnectorCoordinate``; the angle follows the motor angle through offset user
-  functions), to which the member end is clamped by a JointGeneric as above.
+  functions), to which the member end is clamped by a JointGeneric as above;
+* ``slider``: a ``CoordinateConstraint`` fixing the node coordinate normal to the axis (axes
+  along x or y; the node's reference position lies on the axis), rotation free; the slider
+  block's mass is the joint's hinge mass.
+
+A ``rigid`` member must carry a motor clamp: it gets no cable elements, and joints on its
+points attach to the motor's hub body (``MarkerBodyPosition`` at the point's hub-frame position).
 
 Loads and damping: gravity as ``LoadMassProportional`` on every element and ``LoadForceVector``
 on the hinge masses (``ObjectMassPoint2D`` on the pin nodes). Rayleigh damping C = αM + βK: the
@@ -35,6 +41,7 @@ import numpy as np
 import exudyn as exu
 import exudyn.itemInterface as eii
 
+from ...errors import SimulationError
 from ...models.schema import RobotModel, parse_point
 
 
@@ -135,7 +142,12 @@ def build_system(model: RobotModel, linkage, motion, *, refine: int = 2, motor_o
     ground_node = mbs.AddNode(eii.NodePointGround(referenceCoordinates=[0, 0, 0]))
     ground_coord = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=ground_node, coordinate=0))
 
+    rigid_members = {m.name for m in model.members if m.rigid}
+    hub_of = {}      # rigid member -> (hub body, station of the clamp)
     for m in model.members:
+        if m.rigid:
+            sysm.member_nodes[m.name], sysm.member_elements[m.name] = [], []
+            continue
         q0, v0 = rigid[m.name][0][0], rigid[m.name][1][0]
         nodes = []
         for i, st in enumerate(stations[m.name]):
@@ -162,6 +174,11 @@ def build_system(model: RobotModel, linkage, motion, *, refine: int = 2, motor_o
         sysm.n_elements += len(els)
 
     def node_marker(ref):
+        member, s = parse_point(ref)
+        if member in rigid_members:
+            body, s0 = hub_of[member]
+            x = (s - s0) * model.member(member).length
+            return mbs.AddMarker(eii.MarkerBodyPosition(bodyNumber=body, localPosition=[x, 0.0, 0.0]))
         return mbs.AddMarker(eii.MarkerNodePosition(nodeNumber=sysm.node_of(ref)))
 
     def rigid_marker(ref, angle=0.0):
@@ -175,11 +192,20 @@ def build_system(model: RobotModel, linkage, motion, *, refine: int = 2, motor_o
         p = model.linkage.ground_points[point]
         return mbs.AddMarker(eii.MarkerBodyPosition(bodyNumber=ground, localPosition=[p[0], p[1], 0.0]))
 
-    for j in model.linkage.joints:
+    on_rigid = [j for j in model.linkage.joints if j.type != "motor"
+                and any(parse_point(r)[0] in rigid_members for r in (j.a, j.b) if r is not None)]
+    for j in [j for j in model.linkage.joints if j not in on_rigid] + on_rigid:   # hubs before joints on rigid members
         if j.type == "pin":
             mbs.AddObject(eii.RevoluteJoint2D(markerNumbers=[node_marker(j.a), node_marker(j.b)]))
         elif j.type == "ground_pin":
             mbs.AddObject(eii.RevoluteJoint2D(markerNumbers=[ground_marker(j.ground), node_marker(j.a)]))
+        elif j.type == "slider":
+            ax = j.axis_deg % 180.0
+            if min(ax, abs(ax - 90.0), 180.0 - ax) > 1e-9:
+                raise SimulationError(f"exudyn: slider {j.name!r}: only axes along x or y are supported, got {j.axis_deg} deg")
+            comp = 1 if abs(ax - 90.0) > 1e-9 else 0
+            mk = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=sysm.node_of(j.a), coordinate=comp))
+            mbs.AddObject(eii.ObjectConnectorCoordinate(markerNumbers=[ground_coord, mk]))
         elif j.type == "rigid":
             mbs.AddObject(eii.ObjectJointGeneric(markerNumbers=[rigid_marker(j.a, np.radians(j.angle_deg)),
                                                                 rigid_marker(j.b)],
@@ -202,6 +228,9 @@ def build_system(model: RobotModel, linkage, motion, *, refine: int = 2, motor_o
                     kw = dict(offsetUserFunction=lambda mbs_, t, item, off, ang=ang, th0=th0: float(ang(t)) - th0,
                               offsetUserFunction_t=lambda mbs_, t, item, off, rate=rate: float(rate(t)))
                 mbs.AddObject(eii.ObjectConnectorCoordinate(markerNumbers=[ground_coord, mc], **kw))
+            if member in rigid_members:       # the hub body is the rigid member
+                hub_of[member] = (body, parse_point(j.a)[1])
+                continue
             mhub = mbs.AddMarker(eii.MarkerBodyRigid(bodyNumber=body, localPosition=[0.0, 0.0, 0.0]))
             mbs.AddObject(eii.ObjectJointGeneric(markerNumbers=[mhub, rigid_marker(j.a)],
                                                  constrainedAxes=[1, 1, 0, 0, 0, 1]))

@@ -72,6 +72,7 @@ class ExudynSimulator(Simulator):
     name = "exudyn"
     engines = ("exudyn",)
     methods = ("generalized_alpha",)
+    features = frozenset({"slider", "rigid_members"})
 
     def __init__(self, model, *, refine: int = 2, substeps: int = 4, spectral_radius: float = 0.9,
                  newton_tolerance: float = 1e-6, relative_mass_damping: bool = True,
@@ -123,8 +124,9 @@ class ExudynSimulator(Simulator):
         rigid_velocity = None
         if self.alpha > 0 and self.relative_mass_damping:
             states = rigid_node_states(self.model, self.linkage, motion.linkage, self.stations)
-            v = np.concatenate([states[m.name][1] for m in self.model.members], axis=1).reshape(t_plan.size, -1)
-            a = np.concatenate([states[m.name][2] for m in self.model.members], axis=1).reshape(t_plan.size, -1)
+            flex = [m.name for m in self.model.members if not m.rigid]
+            v = np.concatenate([states[m][1] for m in flex], axis=1).reshape(t_plan.size, -1)
+            a = np.concatenate([states[m][2] for m in flex], axis=1).reshape(t_plan.size, -1)
             rigid_velocity = CubicHermiteSpline(t_plan, v, a)
         sysm = build_system(self.model, self.linkage, motion, refine=self.refine, motor_offsets=motors,
                             alpha=self.alpha, beta=self.beta, rigid_velocity=rigid_velocity)
