@@ -89,13 +89,45 @@ def cmd_validate(args):
     from ..models import load_model
     from ..models.linkage import Linkage
     from ..models.motion import pose_motion
+    from ..errors import KinematicsError, ModelError
     m = load_model(args.model)
-    lk = Linkage(m)
-    pose_motion(m, None, lk)     # the test pose must assemble
+    try:
+        lk = Linkage(m)
+        pose_motion(m, None, lk)     # the test pose must assemble
+    except ModelError as exc:        # raised without the file: name it
+        raise ModelError(exc.problems, source=exc.source or args.model) from None
+    except KinematicsError as exc:
+        raise KinematicsError(f"{args.model}: test_pose: {exc}") from None
+    check_trajectory(m, lk, source=args.model)
     n_el = sum(x.elements for x in m.members)
     print(f"{args.model}: valid model {m.name!r} (hash {m.hash}): {len(m.members)} members, {n_el} elements "
           f"(hint), {len(m.linkage.joints)} joints, {lk.n_bodies} bodies, motors {', '.join(lk.motor_names)}")
     return 0
+
+
+def check_trajectory(model, linkage=None, source=None, samples: int = 64):
+    """The model's own trajectory must be followable: plan the rigid motion (IK, joint ranges,
+    Jacobian conditioning, linkage assembly) on a coarse grid over one revolution of a circle (or
+    the whole profile of a motor, finely enough that no sample jumps by more than 0.05 rad).
+    A :class:`KinematicsError` names the trajectory, the time and the joint or limit."""
+    import math
+    import numpy as np
+    from ..errors import KinematicsError
+    from ..models.motion import plan_motion
+    from ..models.schema import CircleTrajectory
+    traj = model.trajectory
+    if traj is None:
+        return
+    if isinstance(traj, CircleTrajectory):
+        t = np.linspace(0.0, min(traj.t_end, 2 * math.pi / traj.omega), samples)
+    else:
+        n = int(min(20000, max(samples, math.ceil(traj.t_end * abs(traj.omega) / 0.05) + 1)))
+        t = np.linspace(0.0, traj.t_end, n)
+    try:
+        plan_motion(model, t, linkage=linkage, exact=True)
+    except KinematicsError as exc:
+        head = f"{source}: " if source else ""
+        raise KinematicsError(f"{head}trajectory ({traj.type}) cannot be followed: {exc}") from None
 
 
 def cmd_calibrate(args):
