@@ -1,4 +1,4 @@
-"""The MuJoCo backend (hinge-chain approximation) against theory and against the fe backend."""
+"""The MuJoCo backend (hinge chain, and the 1-D flex rod option) against theory and against fe."""
 
 import json
 import math
@@ -151,7 +151,7 @@ def test_unstable_step_is_a_divergence_error(robot):
         sim.simulate(t_end=0.5, method="implicitfast")
     assert exc.value.t is not None and 0 < exc.value.t <= 0.5
     with pytest.raises(SimulationError):
-        create("mujoco", robot, approximation="rod")
+        create("mujoco", robot, approximation="composite")
 
 
 def test_cli_modes_and_simulate(tmp_path, capsys):
@@ -182,3 +182,122 @@ def test_dynamical_system_restores_and_decays(mj_robot):
     w1 = 2 * math.pi * 6.735
     least = -(alpha / 2 + beta * w1**2 / 2)               # decay rate of the least-damped mode
     assert 1.6 * least < res.exponent < 0.7 * least, (res.exponent, least)
+
+
+# ---------------------------------------------------------------------------- rod approximation
+@pytest.fixture(scope="module")
+def rod_robot(robot):
+    return create("mujoco", robot, approximation="rod")
+
+
+def test_rod_cantilever_against_euler_bernoulli(cantilever):
+    """At the rod's default discretisation (refine 8: 32 pieces) the first three modes meet
+    0.5 % / 1.5 %. At refine 6 (24 pieces) the third mode is -1.59 %, at refine 4 -3.5 %: the
+    lumped vertex masses (no rotary inertia) converge slower in the higher modes than the chain."""
+    sim = create("mujoco", cantilever, approximation="rod")
+    assert sim.refine == 8
+    f = sim.modes(n=3).frequency_hz.values
+    err = np.abs(f / euler_bernoulli(cantilever) - 1)
+    assert err[0] < 0.005 and err.max() < 0.015, err
+    assert json.loads(sim.modes(n=1).attrs["settings"])["approximation"] == "rod"
+
+
+def test_rod_cantilever_converges_at_second_order(cantilever):
+    """The ghost edge (0.01 l) gives the clamp spring 2EI/(1.01 l): errors fall ~3-3.5x per
+    doubling (with a ghost of length l the clamp would be EI/l and they would only halve)."""
+    eb = euler_bernoulli(cantilever)[0]
+    e = [abs(create("mujoco", cantilever, approximation="rod", refine=r).modes(n=1).frequency_hz.values[0] / eb - 1)
+         for r in (2, 4, 8)]
+    assert e[0] / e[1] > 3.0 and e[1] / e[2] > 2.8, e
+
+
+def test_rod_robot_f1_within_3_percent_of_fe(rod_robot, mj_robot, fe_robot):
+    f_rod = rod_robot.modes(n=4).frequency_hz.values
+    f_fe = fe_robot.modes(n=4).frequency_hz.values
+    assert abs(f_rod[0] / f_fe[0] - 1) < 0.03, (f_rod, f_fe)
+    assert np.all(np.abs(f_rod / f_fe - 1) < 0.02), (f_rod, f_fe)   # 6.805 / 10.870 / 45.48 / 52.89 Hz
+    s = json.loads(rod_robot.modes(n=1).attrs["settings"])
+    assert s["approximation"] == "rod" and s["refine"] == 8
+
+
+def test_rod_numerical_damping_is_compensated(rod_robot):
+    """The flex damping (β − h) under ``discrete`` at h = 1e-4 gives the step map the modal
+    damping βω/2 of the model's stiffness-proportional part (circle section: exactly βK)."""
+    sim = rod_robot
+    h = 1e-4
+    b = sim.build(pose_motion(sim.model, None), timestep=h, method="discrete", beta=sim.joint_beta("discrete", h))
+    m = b.model
+    m.opt.gravity[:] = 0
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    A = np.zeros((2 * m.nv, 2 * m.nv))
+    mujoco.mjd_transitionFD(m, d, 1e-7, True, A, None, None, None)
+    s = np.log(np.linalg.eigvals(A).astype(complex)) / h
+    w = np.abs(s)
+    keep = (s.imag > 0) & (-s.real < 0.3 * w)
+    order = np.argsort(w[keep])[:3]
+    zeta, w = (-s.real / w)[keep][order], w[keep][order]
+    assert np.allclose(zeta, sim.beta * w / 2, rtol=0.03), (zeta, sim.beta * w / 2)
+
+
+@pytest.fixture(scope="module")
+def rod_chain_pair(rod_robot, mj_robot):
+    """Chain and rod over the first 1.5 s of the paper's motion (start-up transient included)."""
+    return mj_robot.simulate(t_end=1.5), rod_robot.simulate(t_end=1.5)
+
+
+def test_rod_response_matches_chain(rod_chain_pair):
+    chain, rod = rod_chain_pair
+    for v in ("x", "y", "rz", "vx", "vy"):
+        assert abs(rms(rod[v]) / rms(chain[v]) - 1) < 0.05, v
+    assert float(np.abs(rod.y - chain.y).max()) < 0.3 * float(np.abs(chain.y).max())
+    assert abs(peak_above(rod, "x", 3.0) / peak_above(chain, "x", 3.0) - 1) < 0.03
+    assert abs(float(rod.x[0])) < 1e-9 and abs(float(rod.vx[0])) < 1e-6 and abs(float(rod.rz[0])) < 1e-9
+    s = json.loads(rod.attrs["settings"])
+    assert s["approximation"] == "rod" and s["integrator"] == "discrete" and s["loops_closed_at"] == []
+    assert s["joint_damping_beta"] == pytest.approx(s["rayleigh_beta"] - 1e-4)
+
+
+def test_rod_accelerations_are_derivatives_of_velocities(rod_robot):
+    ds = rod_robot.simulate(t_end=0.2, dt=0.001)
+    t = ds.time.values
+    for v, a in (("vx", "ax"), ("vy", "ay"), ("vrz", "arz")):
+        fd = np.gradient(ds[v].values, t)[5:-5]
+        assert rms(fd - ds[a].values[5:-5]) < 0.05 * rms(ds[a].values[5:-5]), a
+
+
+def test_rod_passes_the_conformance_checks(rod_robot, cantilever, monkeypatch):
+    """validation.conformance on the rod option (the checks build their simulators through
+    ``_sim``/``_short``, which are pointed at rod simulators here)."""
+    from flexchaos.validation import conformance as conf
+    sims = {"controllable_robot": rod_robot, "cantilever": create("mujoco", cantilever, approximation="rod")}
+    short = {}
+
+    def _short(name):
+        if name not in short:
+            short[name] = rod_robot.simulate(**conf.SHORT_RUN)
+        return short[name]
+
+    monkeypatch.setattr(conf, "_sim", lambda name, model="controllable_robot": sims[model])
+    monkeypatch.setattr(conf, "_short", _short)
+    for check in conf.CHECKS:
+        check("mujoco")
+
+
+def test_rod_methods_and_restart(rod_robot):
+    from flexchaos.errors import FlexchaosError
+    with pytest.raises(FlexchaosError):                   # flex rods refuse implicitfast
+        rod_robot.simulate(t_end=0.1, method="implicitfast")
+    system = rod_robot.dynamical_system(t_end=1.0)
+    x0 = system.get_state()
+    system.advance(0.05)
+    a = system.get_state()
+    system.set_state(x0)
+    system.advance(0.05)
+    assert np.array_equal(a, system.get_state())
+
+
+def test_cli_rod_option(capsys):
+    assert main(["modes", "--backend", "mujoco", "--option", "approximation=rod", "--n", "2", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert abs(out["frequencies_hz"][0] / 6.84 - 1) < 0.03

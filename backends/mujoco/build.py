@@ -11,9 +11,8 @@ k = 1 / (l₁/2EI₁ + l₂/2EI₂): EI·2/(l₁+l₂) inside a member, 2EI/l at
 adds no compliance) and the series value across a ``rigid`` joint between two members. Pins
 and free ends have no spring (moment-free).
 
-``rod``: the same topology, but each member is a 1-D ``flexcomp`` discrete elastic rod
-(circle section with the member's I, ``dof="2d"``) — see :func:`rod_member` for how it is
-pinned and why it is not the default.
+``rod``: each member a 1-D flex (discrete elastic rod, circle section with the member's I,
+planar point DOFs) — see :mod:`.rod`.
 
 Closed loops are cut at a ``pin`` (or ``rigid``) joint and closed with ``connect`` (``weld``)
 equality constraints; motors are hinges on small shaft bodies at the ground points, driven by a
@@ -68,8 +67,20 @@ class Built:
     tool_ref: str
     loops: list[str] = field(default_factory=list)
 
+    kind: str = "chain"
+
     def body_id(self, name: str) -> int:
         return mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)
+
+    @property
+    def n_pieces(self) -> int:
+        return sum(len(v) for v in self.segments.values())
+
+    def rigid_qvel(self, lm):
+        """Generalised velocities and accelerations (N × nv) of the rigid motion ``lm``."""
+        rates = np.stack([lm.member_angle(n)[1] for n in self.member_names], 1)
+        accs = np.stack([lm.member_angle(n)[2] for n in self.member_names], 1)
+        return rates @ self.rigid_map.T, accs @ self.rigid_map.T
 
 
 def member_stations(model: RobotModel, refine: int) -> dict[str, np.ndarray]:

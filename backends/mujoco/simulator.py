@@ -22,11 +22,19 @@ from ...models.motion import plan_motion, pose_motion
 from ...results import modes_dataset, response_dataset
 from ..base import RunSettings, Simulator
 from .build import build_chain
+from .rod import build_rod
 
 #: Internal step of each integrator when the ``timestep`` option is not given [s].
-DEFAULT_STEP = {"discrete": 1e-4, "implicitfast": 5e-6}   # implicitfast: springs and loop
+DEFAULT_STEP = {"discrete": 1e-4, "implicitfast": 5e-6, "euler": 2e-6}   # implicitfast: springs and loop
 # constraints explicit, stable for h < 2/ω_max (4.7e-5 s, refine 4) and h <~ loop_tc / 2
 LINEARISATION_STEP = 1e-6
+#: Pieces per meshing-hint element of each approximation when ``refine`` is not given. The rod
+#: needs 8: its lumped masses (no rotary inertia) make the higher modes converge slower, and the
+#: cantilever's third mode meets 1.5 % only from 32 pieces (-0.92 %; 24 pieces: -1.59 %).
+DEFAULT_REFINE = {"chain": 4, "rod": 8}
+#: Integrators of each approximation (the first is the default). MuJoCo's flex rods refuse
+#: implicit and implicitfast; explicit Euler is stable only for h <~ 2/ω_max (a few µs).
+METHODS = {"chain": ("discrete", "implicitfast"), "rod": ("discrete", "euler")}
 #: The state of a run for twin trajectories: the full physics state plus the solver's warm start
 #: (without it a restored run differs from an uninterrupted one at round-off level).
 STATE = int(mujoco.mjtState.mjSTATE_FULLPHYSICS) | int(mujoco.mjtState.mjSTATE_WARMSTART)
@@ -37,10 +45,12 @@ def _wrap(a):
 
 
 class MujocoSimulator(Simulator):
-    """Options: ``approximation`` ("chain"), ``refine`` (pieces per meshing-hint element,
-    default 4), ``timestep`` [s] (internal step; default 1e-4 for ``discrete``, 5e-6 for
-    ``implicitfast``), ``loop_tc`` [s] (solref time constant of the loop-closing equality
-    constraints, default 1e-5), ``servo_kp`` [N m/rad] (motor position servo, default 1e8),
+    """Options: ``approximation`` ("chain", the default, or "rod": 1-D flex discrete elastic
+    rods, see :mod:`.rod`), ``refine`` (pieces per meshing-hint element, default 4 for the chain,
+    8 for the rod), ``timestep`` [s] (internal step; default 1e-4 for ``discrete``, 5e-6 for
+    ``implicitfast``, 2e-6 for ``euler`` (rod only)), ``loop_tc`` [s] (solref time constant of the
+    loop-closing equality constraints of the chain and of the rod's edge-length constraints,
+    default 1e-5), ``servo_kp`` [N m/rad] (motor position servo, default 1e8),
     ``compensate_numerical_damping`` (default True: the ``discrete`` integrator damps like a
     stiffness-proportional β_num = h, which is taken off the joint damping βk),
     ``modes_gravity`` (default False: frequencies without gravity preload, as ``fe``),
@@ -50,14 +60,19 @@ class MujocoSimulator(Simulator):
     engines = ("mujoco",)
     methods = ("discrete", "implicitfast")
 
-    def __init__(self, model, *, approximation: str = "chain", refine: int = 4, timestep: float | None = None,
+    def __init__(self, model, *, approximation: str = "chain", refine: int | None = None, timestep: float | None = None,
                  loop_tc: float = 1e-5, servo_kp: float = 1e8, compensate_numerical_damping: bool = True,
                  modes_gravity: bool = False, divergence_bound: float = 1.0):
         super().__init__(model, approximation=approximation, refine=refine, timestep=timestep, loop_tc=loop_tc,
                          servo_kp=servo_kp, compensate_numerical_damping=compensate_numerical_damping,
                          modes_gravity=modes_gravity)
-        if approximation != "chain":
-            raise SimulationError(f"mujoco: unknown approximation {approximation!r} (available: 'chain')")
+        if approximation not in DEFAULT_REFINE:
+            raise SimulationError(f"mujoco: unknown approximation {approximation!r} (available: 'chain', 'rod')")
+        self.approximation = approximation
+        self.methods = METHODS[approximation]
+        if refine is None:
+            refine = DEFAULT_REFINE[approximation]
+            self.options["refine"] = refine
         if int(refine) < 1:
             raise SimulationError(f"mujoco: refine must be >= 1, got {refine}")
         for label, v in (("loop_tc", loop_tc), ("servo_kp", servo_kp)) + ((("timestep", timestep),) if timestep else ()):
@@ -74,8 +89,9 @@ class MujocoSimulator(Simulator):
     # ------------------------------------------------------------------ building
     def build(self, motion, *, timestep: float = LINEARISATION_STEP, method: str = "discrete", beta: float | None = None):
         """The MuJoCo model assembled at sample 0 of ``motion`` (a :class:`RigidMotion`)."""
-        return build_chain(self.model, motion, refine=self.refine, timestep=timestep, integrator=method,
-                           loop_tc=self.loop_tc, servo_kp=self.servo_kp, beta=self.beta if beta is None else beta)
+        builder = build_rod if self.approximation == "rod" else build_chain
+        return builder(self.model, motion, refine=self.refine, timestep=timestep, integrator=method,
+                       loop_tc=self.loop_tc, servo_kp=self.servo_kp, beta=self.beta if beta is None else beta)
 
     def joint_beta(self, method: str, h: float) -> float:
         """Joint damping coefficient β_joint (damping = β_joint·k): the model's β, less the
@@ -149,16 +165,15 @@ class Run:
         m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)
         self.d = mujoco.MjData(m)
         t = motion.t
-        lm = motion.linkage
-        rates = np.stack([lm.member_angle(n)[1] for n in built.member_names], 1)
-        accs = np.stack([lm.member_angle(n)[2] for n in built.member_names], 1)
+        qd, qdd = built.rigid_qvel(motion.linkage)
         self.theta = CubicHermiteSpline(t, motion.motor_angle, motion.motor_rate)
         self.theta_rate = CubicHermiteSpline(t, motion.motor_rate, motion.motor_acc)
-        self.member_rate = CubicHermiteSpline(t, rates, accs)
+        self.rigid_qvel = CubicHermiteSpline(t, qd, qdd)
         self.theta0 = motion.motor_angle[0].copy()
         self.lead = h if settings.method == "discrete" else 0.0   # discrete: servo implicit, aim at t+h
         self.alpha = sim.alpha
         self.tool_site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "tool")
+        self.prev_site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "tool_prev")   # rod only
         self.n_sub = int(round(settings.dt / h))
         self._mv = np.zeros(m.nv)
         self._jac = [np.zeros((3, m.nv)) for _ in range(4)]
@@ -167,14 +182,14 @@ class Run:
     def reset(self):
         d, b = self.d, self.built
         mujoco.mj_resetData(self.m, d)
-        d.qvel[:] = b.rigid_map @ self.member_rate(0.0)      # rigid motion at t = 0, elastic coordinates at rest
+        d.qvel[:] = self.rigid_qvel(0.0)      # rigid motion at t = 0, elastic coordinates at rest
         mujoco.mj_forward(self.m, d)
 
     def _controls(self, times):
         """Servo references and rigid generalised velocities at ``times`` (arrays for a chunk)."""
         self._ctrl_pos = self.theta(times + self.lead) - self.theta0
         self._ctrl_vel = self.theta_rate(times + self.lead)
-        self._qvel_rigid = self.member_rate(times) @ self.built.rigid_map.T
+        self._qvel_rigid = self.rigid_qvel(times)
 
     def _apply(self, i):
         """Controls and the mass-proportional damping −α M (q̇ − q̇_rigid) for the current state
@@ -194,6 +209,7 @@ class Run:
             raise SimulationError(f"mujoco: cannot advance past the end of the planned motion (t = {self.motion.t[-1]:g} s)")
         self._controls(times)
         messages = []
+        counts = [w.number for w in d.warning]     # a repeated warning reaches the handler only once
         previous = mujoco.get_mju_user_warning()
         mujoco.set_mju_user_warning(messages.append)   # engine warnings become our error (no MUJOCO_LOG.TXT)
         try:
@@ -205,8 +221,9 @@ class Run:
                     break
         finally:
             mujoco.set_mju_user_warning(previous)
-        if messages or not np.isfinite(d.qvel).all():
-            why = messages[0].strip() if messages else "non-finite velocities"
+        repeated = [mujoco.mjtWarning(k).name for k, w in enumerate(d.warning) if w.number > counts[k]]
+        if messages or repeated or not np.isfinite(d.qvel).all():
+            why = messages[0].strip() if messages else (f"engine warning {repeated[0]}" if repeated else "non-finite velocities")
             raise DivergenceError(f"mujoco: the simulation blew up at t = {d.time:.6g} s ({why}; internal step "
                                   f"{self.h:g} s, method {self.settings.method}); nothing was written", t=float(d.time))
 
@@ -219,12 +236,33 @@ class Run:
         mujoco.mj_forward(m, d)
         jp, jr, jpd, jrd = self._jac
         mujoco.mj_jacSite(m, d, jp, jr, self.tool_site)
+        p, v = d.site_xpos[self.tool_site], jp @ d.qvel
+        if b.kind == "rod":
+            # the tip edge (previous vertex -> tool vertex): the rod's tangent at the tip;
+            # point bodies have no rotation, so v and a are the slide rates themselves
+            mujoco.mj_jacSite(m, d, jpd, jrd, self.prev_site)
+            a = jp @ d.qacc + self._point_jdot(jp, self.tool_site)
+            pp, vp = d.site_xpos[self.prev_site], jpd @ d.qvel
+            ap = jpd @ d.qacc + self._point_jdot(jpd, self.prev_site)
+            e, ed, edd = (p - pp)[:2], (v - vp)[:2], (a - ap)[:2]
+            e2 = e @ e
+            cross = e[0] * ed[1] - e[1] * ed[0]
+            w = cross / e2
+            al = (e[0] * edd[1] - e[1] * edd[0]) / e2 - 2 * (e @ ed) * cross / e2**2
+            return np.array([p[0], p[1], math.atan2(e[1], e[0]), v[0], v[1], w, a[0], a[1], al])
         mujoco.mj_jacDot(m, d, jpd, jrd, d.site_xpos[self.tool_site], b.tool_body)
         R = d.xmat[b.tool_body].reshape(3, 3)
-        p, v = d.site_xpos[self.tool_site], jp @ d.qvel
         a = jp @ d.qacc + jpd @ d.qvel
         w, al = jr[2] @ d.qvel, jr[2] @ d.qacc + jrd[2] @ d.qvel
         return np.array([p[0], p[1], math.atan2(R[1, 0], R[0, 0]), v[0], v[1], w, a[0], a[1], al])
+
+    def _point_jdot(self, jp, site):
+        """J̇ q̇ of a site (the velocity-product part of its acceleration)."""
+        m, d = self.m, self.d
+        jpd, jrd = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+        body = int(m.site_bodyid[site])
+        mujoco.mj_jacDot(m, d, jpd, jrd, d.site_xpos[site], body)
+        return jpd @ d.qvel
 
     def integrate(self, progress=False) -> np.ndarray:
         N = self.settings.n_steps + 1
@@ -250,12 +288,15 @@ class Run:
     def info(self) -> dict:
         b, m = self.built, self.m
         return {**self.sim.options, "integrator": self.settings.method, "internal_step": self.h,
-                "substeps": self.n_sub, "nv": m.nv, "n_pieces": sum(len(v) for v in b.segments.values()),
+                "substeps": self.n_sub, "nv": m.nv, "n_pieces": b.n_pieces, "approximation": b.kind,
                 "loops_closed_at": b.loops, "rayleigh_alpha": self.alpha, "rayleigh_beta": self.sim.beta,
                 "joint_damping_beta": self.sim.joint_beta(self.settings.method, self.h),
                 "mass_damping": "qfrc_applied = -alpha M (qvel - qvel_rigid)",
                 "servo_lead": self.lead, "accelerations": "J qacc + Jdot qvel at the samples (mj_forward)",
-                "initial_state": "rest (undeformed, rigid velocities)", "axially_rigid": True}
+                "initial_state": "rest (undeformed, rigid velocities)", "axially_rigid": True,
+                **({"rod": "1-D flex, circle section, lumped vertex masses; pins and loops by shared vertex bodies",
+                    "stiffness_damping": "flex damping = joint_damping_beta (stiffness-proportional)",
+                    "edge_constraint_tc": self.sim.loop_tc} if b.kind == "rod" else {})}
 
 
 class MujocoSystem:
