@@ -18,6 +18,7 @@ _COMMAND_MODULES = (
     "flexchaos.cli.analysis_cmds",  # lyapunov, zero-one
     "flexchaos.cli.report_cmds",    # report
     "flexchaos.cli.run_cmds",       # run CONFIG
+    "flexchaos.cli.bench_cmds",     # bench
 )
 
 

@@ -1,0 +1,24 @@
+"""``flexchaos bench``: classic flexible-multibody benchmarks on every backend."""
+
+from __future__ import annotations
+
+import json
+
+
+def cmd_bench(args):
+    from ..validation.bench import CASES, format_table, run_bench
+    cases = None if args.case is None else [args.case.replace("-", "_")]
+    levels = None if args.levels is None else [int(i) for i in args.levels.split(",")]
+    rows = run_bench(cases, args.backend, out=args.out, levels=levels)
+    print(json.dumps(rows, indent=1) if args.json else format_table(rows))
+    return 0
+
+
+def register(sub):
+    p = sub.add_parser("bench", help="classic flexible-multibody benchmarks on every backend, against references")
+    p.add_argument("--case", help="cantilever | rotating-beam | spin-up | slider-crank (default: all)")
+    p.add_argument("--backend", help="one backend (fe, fe+gs, exudyn, mujoco; default: all installed, fe also with geometric stiffness)")
+    p.add_argument("--levels", help="discretisation levels to run, e.g. 0,1 (default: all; the table shows the finest)")
+    p.add_argument("--json", action="store_true", help="print the records as JSON")
+    p.add_argument("--out", default="out/bench", help="folder for bench.json and the work-precision figures (default out/bench)")
+    p.set_defaults(func=cmd_bench)
