@@ -301,3 +301,17 @@ def test_cli_rod_option(capsys):
     assert main(["modes", "--backend", "mujoco", "--option", "approximation=rod", "--n", "2", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert abs(out["frequencies_hz"][0] / 6.84 - 1) < 0.03
+
+
+# ---------------------------------------------------------------------------- slider joints, rigid members
+def test_slider_crank_chain_against_fe():
+    """bench_slider_crank: rigid crank (welded to the motor shaft), flexible rod, slider block on a
+    slide joint closed by a connect constraint. Frozen frequencies agree with fe to 0.1 %."""
+    f_mj = create("mujoco", "bench_slider_crank").modes(n=2).frequency_hz.values
+    f_fe = create("fe", "bench_slider_crank").modes(n=2).frequency_hz.values
+    assert np.all(np.abs(f_mj / f_fe - 1) < 1e-3), (f_mj, f_fe)
+    ds = create("mujoco", "bench_slider_crank").simulate(t_end=0.02)
+    assert np.all(np.isfinite(ds.y.values)) and 1e-7 < float(np.abs(ds.y).max()) < 0.01
+    assert abs(float(ds.x[0])) < 1e-9 and abs(float(ds.vx[0])) < 1e-6
+    with pytest.raises(SimulationError):                  # the rod option has no rigid members yet
+        create("mujoco", "bench_slider_crank", approximation="rod")

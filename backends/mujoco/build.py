@@ -66,7 +66,7 @@ class Built:
     tool_member: str
     tool_ref: str
     loops: list[str] = field(default_factory=list)
-
+    slides: list = field(default_factory=list)    # (dof, linkage body, local point, axis) of slider blocks
     kind: str = "chain"
 
     def body_id(self, name: str) -> int:
@@ -80,7 +80,11 @@ class Built:
         """Generalised velocities and accelerations (N × nv) of the rigid motion ``lm``."""
         rates = np.stack([lm.member_angle(n)[1] for n in self.member_names], 1)
         accs = np.stack([lm.member_angle(n)[2] for n in self.member_names], 1)
-        return rates @ self.rigid_map.T, accs @ self.rigid_map.T
+        qd, qdd = rates @ self.rigid_map.T, accs @ self.rigid_map.T
+        for dof, b, r, e in self.slides:          # slider blocks: the point's rate along the axis
+            _, v, a = lm.point_local(b, r)
+            qd[:, dof], qdd[:, dof] = v @ e, a @ e
+        return qd, qdd
 
 
 def member_stations(model: RobotModel, refine: int) -> dict[str, np.ndarray]:
@@ -164,7 +168,9 @@ def build_chain(model: RobotModel, motion0, *, refine: int = 4, timestep: float 
         hinge_k[name] = k
 
     def half(member, i):
-        """Compliance l/(2EI) of the half of piece i next to a node."""
+        """Compliance l/(2EI) of the half of piece i next to a node (0 for a rigid member)."""
+        if members[member].rigid:
+            return 0.0
         st = stations[member]
         return (st[i + 1] - st[i]) * members[member].length / (2 * EI[member])
 
@@ -184,8 +190,10 @@ def build_chain(model: RobotModel, motion0, *, refine: int = 4, timestep: float 
             m_i = rhoA[member] * l
             sign = 1.0 if origin_station == st[i] else -1.0
             inertials[name] = (m_i, sign * l / 2, m_i * l * l / 12)
-            k = 0.0 if hinge_kind == "free" else 1.0 / (c_par + half(member, i))
-            add_hinge(name, f"{tag}:{member}/{i}" if parent_body == parent else f"bend:{member}/{i}", k)
+            c = c_par + half(member, i)
+            if not (hinge_kind == "clamp" and c == 0.0):    # else a rigid member: welded to its parent
+                k = 0.0 if hinge_kind == "free" else 1.0 / c
+                add_hinge(name, f"{tag}:{member}/{i}" if parent_body == parent else f"bend:{member}/{i}", k)
             segs[i] = Segment(member, st[i], st[i + 1], origin_station, name)
 
         if k0 < n:                                  # forward from the entry node
@@ -264,9 +272,32 @@ def build_chain(model: RobotModel, motion0, *, refine: int = 4, timestep: float 
             if progress:
                 break
     closures += [j for j in todo if j.name not in done and j.type in ("pin", "rigid")]
+    unbuilt = [m for m in members if m not in built]
+    if unbuilt:
+        raise ModelError([("linkage.joints", f"mujoco chain: members {unbuilt} are not connected to a motor or "
+                           "ground pin through pins and rigid joints (a slider alone cannot hold a member here)")])
+    slides = []                                     # (joint name, slider point ref, axis)
+    for j in [j for j in todo if j.type == "slider"]:
+        # a block on a slide joint through the point along the axis, tied to the member point by a
+        # connect constraint (a loop closure); the block carries the slider mass
+        member, s = parse_point(j.a)
+        p = world_point(member, s)
+        a = math.radians(j.axis_deg)
+        e = np.array([math.cos(a), math.sin(a)])
+        block = f"slider:{j.name}"
+        add_body("world", block, p, 0.0, None)
+        bodies[block].add_joint(name=f"slide:{j.name}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[e[0], e[1], 0.0])
+        mb = max(model.hinge_mass(j), 1e-6 * sum(rhoA[m] * members[m].length for m in members))
+        bodies[block].mass, bodies[block].inertia, bodies[block].explicitinertial = mb, [mb * 1e-6] * 3, True
+        bodies[block].ipos = [0.0, 0.0, 0.0]
+        bodies[block].add_site(name=f"loop:{j.name}:b", pos=[0.0, 0.0, 0.0])
+        closures.append(j)
+        slides.append((f"slide:{j.name}", j.a, e))
     for j in closures:
         sa = add_site(j.a, f"loop:{j.name}:a")
-        if j.type == "ground_pin":
+        if j.type == "slider":
+            pass                                    # the block's site was added above
+        elif j.type == "ground_pin":
             gp = model.linkage.ground_points[j.ground]
             spec.worldbody.add_site(name=f"loop:{j.name}:b", pos=[gp[0], gp[1], 0.0])
         else:
@@ -277,9 +308,9 @@ def build_chain(model: RobotModel, motion0, *, refine: int = 4, timestep: float 
         eq.solref = [loop_tc, 1.0]
         loops.append(j.name)
 
-    # hinge masses on the point a of pins and ground pins
+    # hinge masses on the point a of pins and ground pins (a slider's mass is on its block)
     for j in model.linkage.joints:
-        mass = model.hinge_mass(j)
+        mass = model.hinge_mass(j) if j.type != "slider" else 0.0
         if mass > 0:
             body, x, _ = attach(j.a)
             point_masses.setdefault(body, []).append((mass, x))
@@ -293,6 +324,7 @@ def build_chain(model: RobotModel, motion0, *, refine: int = 4, timestep: float 
         b.inertia = [I * 1e-3 + 1e-9, I, I]     # only Izz matters (planar); x small but valid
 
     for name in motor_names:
+        bodies[f"shaft:{name}"].ipos = [0.0, 0.0, 0.0]     # the default is not the body origin
         a = spec.add_actuator(name=f"servo:{name}", target=f"motor:{name}",
                               trntype=mujoco.mjtTrn.mjTRN_JOINT)
         a.set_to_position(kp=servo_kp)
@@ -305,8 +337,12 @@ def build_chain(model: RobotModel, motion0, *, refine: int = 4, timestep: float 
     bodies[tbody].add_site(name="tool", pos=[tx, 0.0, 0.0])
 
     mjm = spec.compile()
-    return _finish(spec, mjm, model, segments, body_member, motor_names, hinge_k, tbody, tx,
-                   parse_point(tool)[0], tool, loops)
+    out = _finish(spec, mjm, model, segments, body_member, motor_names, hinge_k, tbody, tx,
+                  parse_point(tool)[0], tool, loops)
+    for jname, ref, e in slides:
+        dof = int(mjm.jnt_dofadr[mujoco.mj_name2id(mjm, mujoco.mjtObj.mjOBJ_JOINT, jname)])
+        out.slides.append((dof, *lm.linkage.local_point(ref), e))
+    return out
 
 
 def _finish(spec, mjm, model, segments, body_member, motor_names, hinge_k, tbody, tx, tmember, tool, loops):

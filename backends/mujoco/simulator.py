@@ -59,6 +59,7 @@ class MujocoSimulator(Simulator):
     name = "mujoco"
     engines = ("mujoco",)
     methods = ("discrete", "implicitfast")
+    features = frozenset({"slider", "rigid_members"})    # rigid members: chain only (see __init__)
 
     def __init__(self, model, *, approximation: str = "chain", refine: int | None = None, timestep: float | None = None,
                  loop_tc: float = 1e-5, servo_kp: float = 1e8, compensate_numerical_damping: bool = True,
@@ -68,6 +69,9 @@ class MujocoSimulator(Simulator):
                          modes_gravity=modes_gravity)
         if approximation not in DEFAULT_REFINE:
             raise SimulationError(f"mujoco: unknown approximation {approximation!r} (available: 'chain', 'rod')")
+        if approximation == "rod" and any(m.rigid for m in model.members):
+            raise SimulationError(f"mujoco: the rod approximation does not build rigid members yet "
+                                  f"({', '.join(m.name for m in model.members if m.rigid)}); use approximation='chain'")
         self.approximation = approximation
         self.methods = METHODS[approximation]
         if refine is None:
