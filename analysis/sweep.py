@@ -134,6 +134,8 @@ def _atomic_write_bytes(path: Path, data: bytes):
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -161,21 +163,49 @@ def _write_point(out: Path, i: int, params: dict, seed: int, outcome):
     _atomic_write_bytes(_point_path(out, i), json.dumps(rec).encode())
 
 
-def _read_point(out: Path, i: int):
+def _read_point(out: Path, i: int, params=None, seed=None):
+    """The stored result of point ``i``, or None when it must be (re)computed: no file, a file cut
+    short by an older crash (invalid JSON or NetCDF), a malformed record, or one written for other
+    parameters or another seed than ``params``/``seed`` (when given)."""
     p = _point_path(out, i)
     try:
         rec = json.loads(p.read_text())
     except (OSError, ValueError):
         return None
-    if rec.get("status") == "failed":
-        return FailedPoint(i, rec["params"], rec["error"], rec.get("traceback", ""))
+    if not isinstance(rec, dict) or rec.get("index") != i or rec.get("status") not in ("ok", "failed"):
+        return None
+    if params is not None and rec.get("params") != jsonable(params):
+        return None
+    if seed is not None and rec.get("seed") != seed:
+        return None
+    if rec["status"] == "failed":
+        if not isinstance(rec.get("error"), str):
+            return None
+        return FailedPoint(i, rec.get("params", {}), rec["error"], rec.get("traceback", ""))
     if "dataset" in rec:
         from flexchaos.results import load
         try:
-            return load(out / rec["dataset"])
+            return load(out / str(rec["dataset"]))
         except Exception:
             return None
-    return rec["result"]
+    return rec["result"] if "result" in rec else None
+
+
+def _difference(old, new) -> str:
+    """What differs between a folder's manifest and the requested sweep, in words."""
+    if not isinstance(old, dict):
+        return "an unreadable manifest"
+    if old.get("seed") != new["seed"]:
+        return f"seed {old.get('seed')} instead of {new['seed']}"
+    op, np_ = old.get("params") or [], new["params"]
+    if len(op) != len(np_):
+        return f"{len(op)} points instead of {len(np_)}"
+    for k, (a, b) in enumerate(zip(op, np_)):
+        if a != b:
+            keys = sorted(key for key in set(a) | set(b) if a.get(key) != b.get(key))
+            return (f"point {k} differs in {', '.join(keys)}: "
+                    + "; ".join(f"{key} {a.get(key)!r} there, {b.get(key)!r} here" for key in keys[:3]))
+    return "other parameters"
 
 
 def _func_name(func) -> str:
@@ -184,7 +214,8 @@ def _func_name(func) -> str:
 
 
 def run_sweep(func: Callable[[dict, int], Any], params: Sequence[dict], out_dir, *, jobs: int = 1,
-              scheduler=None, seed: int = 0, progress: bool = True, retry_failed: bool = False) -> list:
+              scheduler=None, seed: int = 0, progress: bool = True, retry_failed: bool = False,
+              max_retries: int = 2) -> list:
     """Run ``func(params[i], seed_i)`` for every point, resumably, and return the results in order.
 
     Parameters
@@ -207,6 +238,10 @@ def run_sweep(func: Callable[[dict, int], Any], params: Sequence[dict], out_dir,
         A tqdm bar (points done / total) on stderr.
     retry_failed : bool
         Recompute points recorded as failed (default: keep the record).
+    max_retries : int
+        Points whose worker died (a killed process, a lost dask worker; the pool is rebuilt) are
+        submitted again up to this many times. A point that still has no result is returned as a
+        :class:`FailedPoint` but not written, so a rerun computes it.
 
     Returns
     -------
@@ -218,17 +253,23 @@ def run_sweep(func: Callable[[dict, int], Any], params: Sequence[dict], out_dir,
     out.mkdir(parents=True, exist_ok=True)
     manifest = {"params": jsonable(params), "seed": int(seed), "func": _func_name(func), "n_points": len(params)}
     mpath = out / MANIFEST
+    old = None
     if mpath.exists():
-        old = json.loads(mpath.read_text())
-        if old.get("params") != manifest["params"] or old.get("seed") != manifest["seed"]:
-            raise AnalysisInputError(f"{out}: holds a different sweep (other parameters or seed); use a new folder")
+        try:
+            old = json.loads(mpath.read_text())
+        except (OSError, ValueError):   # cut short by an older crash: every point is checked below
+            old = None
+    if old is not None:
+        if not isinstance(old, dict) or old.get("params") != manifest["params"] or old.get("seed") != manifest["seed"]:
+            raise AnalysisInputError(f"{out}: holds a different sweep ({_difference(old, manifest)}); "
+                                     f"use a new folder or remove this one")
     else:
         _atomic_write_bytes(mpath, json.dumps(manifest, indent=1).encode())
     seeds = point_seeds(seed, len(params))
     results: list = [None] * len(params)
     todo = []
     for i in range(len(params)):
-        r = _read_point(out, i) if _point_path(out, i).exists() else None
+        r = _read_point(out, i, params[i], seeds[i]) if _point_path(out, i).exists() else None
         if r is None or (retry_failed and isinstance(r, FailedPoint)):
             todo.append(i)
         else:
@@ -236,25 +277,35 @@ def run_sweep(func: Callable[[dict, int], Any], params: Sequence[dict], out_dir,
     from tqdm.auto import tqdm
     bar = tqdm(total=len(params), initial=len(params) - len(todo), file=sys.stderr,
                disable=not progress, desc="sweep", unit="pt")
-    if todo:
-        ex = make_executor(jobs, scheduler)
-        try:
-            futures = {}
-            for i in todo:
-                futures[ex.submit(_run_point, func, params[i], seeds[i], i)] = i
-            for fut in ex.as_completed(list(futures)):
-                i = futures[fut]
-                try:
-                    outcome = fut.result()
-                except Exception as exc:     # the worker itself died (e.g. killed process)
-                    outcome = ("failed", f"{type(exc).__name__}: {exc}", "")
-                _write_point(out, i, params[i], seeds[i], outcome)
-                results[i] = _read_point(out, i)   # what a resumed run will read
-                bar.update(1)
-        finally:
-            ex.close()
-            bar.close()
-    else:
+    pending, attempt = list(todo), 0
+    try:
+        while pending:
+            lost = []
+            ex = make_executor(jobs, scheduler)
+            try:
+                futures = {ex.submit(_run_point, func, params[i], seeds[i], i): i for i in pending}
+                for fut in ex.as_completed(list(futures)):
+                    i = futures[fut]
+                    try:
+                        outcome = fut.result()
+                    except Exception as exc:     # the worker died (killed process, lost node): not the point's fault
+                        lost.append((i, f"{type(exc).__name__}: {exc}"))
+                        continue
+                    _write_point(out, i, params[i], seeds[i], outcome)
+                    results[i] = _read_point(out, i, params[i], seeds[i])   # what a resumed run will read
+                    bar.update(1)
+            finally:
+                ex.close()
+            attempt += 1
+            pending = [i for i, _ in lost]
+            if lost and attempt <= max_retries:
+                print(f"sweep: {len(lost)} point(s) lost with their worker ({lost[0][1]}); retrying "
+                      f"(attempt {attempt + 1} of {max_retries + 1})", file=sys.stderr, flush=True)
+                continue
+            for i, why in lost:    # not written: a rerun computes them again
+                results[i] = FailedPoint(i, params[i], f"worker lost {attempt} times: {why}")
+            pending = []
+    finally:
         bar.close()
     return results
 

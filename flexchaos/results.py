@@ -127,9 +127,45 @@ def settings_of(ds: xr.Dataset) -> dict:
     return json.loads(ds.attrs.get("settings", "{}"))
 
 
+#: attrs that differ between two runs of the same command (wall-clock times). ``save`` leaves
+#: them out, so that a result file is byte-identical for identical inputs; wall times live in
+#: the report's summary and the command's output instead.
+NONDETERMINISTIC_ATTRS = ("wall_s",)
+
+
+def check_finite(ds: xr.Dataset, what: str = "result"):
+    """Refuse a Dataset holding NaN/inf in any floating variable or coordinate (names the first)."""
+    for name, da in list(ds.data_vars.items()) + list(ds.coords.items()):
+        if da.dtype.kind not in "fc":
+            continue
+        vals = np.asarray(da.values)
+        bad = ~np.isfinite(vals)
+        if bad.any():
+            idx = np.unravel_index(int(np.argmax(bad)), vals.shape)
+            where = ", ".join(f"{d} = {da[d].values[i]!s}" if d in da.coords else f"{d} index {i}"
+                              for d, i in zip(da.dims, idx))
+            raise SimulationError(f"{what}: non-finite {name} ({vals[idx]}) at {where or 'its only value'}; "
+                                  f"not written")
+
+
+def without_wall_times(ds: xr.Dataset) -> xr.Dataset:
+    """A copy without :data:`NONDETERMINISTIC_ATTRS`, for comparing two runs bit for bit."""
+    out = ds.copy()
+    for k in NONDETERMINISTIC_ATTRS:
+        out.attrs.pop(k, None)
+    return out
+
+
 def save(ds: xr.Dataset, path: str | os.PathLike) -> Path:
-    """Write ``ds`` to NetCDF atomically: a temporary file in the same folder, then rename."""
+    """Write ``ds`` to NetCDF atomically: a temporary file in the same folder, then rename.
+
+    Non-finite data is refused (:class:`SimulationError`): no NaN ever reaches a result file.
+    A failed write (unwritable folder, full disk) removes its temporary file, leaves any earlier
+    file at ``path`` untouched and raises a :class:`FlexchaosError` naming the file. Wall-clock
+    attrs (:data:`NONDETERMINISTIC_ATTRS`) are not written: the same inputs give the same bytes."""
     path = Path(path)
+    check_finite(ds, str(path))
+    ds = without_wall_times(ds)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
@@ -138,6 +174,7 @@ def save(ds: xr.Dataset, path: str | os.PathLike) -> Path:
         raise FlexchaosError(f"cannot write {path}: {exc.strerror or exc}") from None
     try:
         ds.to_netcdf(tmp, engine="h5netcdf")
+        _fsync(tmp)
         os.replace(tmp, path)
     except OSError as exc:
         Path(tmp).unlink(missing_ok=True)
@@ -146,6 +183,15 @@ def save(ds: xr.Dataset, path: str | os.PathLike) -> Path:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+def _fsync(path):
+    """Flush a finished temporary file to disk before it is renamed into place."""
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
 
 
 def load(path: str | os.PathLike) -> xr.Dataset:

@@ -146,7 +146,8 @@ class SerialArm:
     def _check_singular(self, J, t):
         cond = np.linalg.cond(J) if np.all(np.isfinite(J)) else np.inf   # cond's SVD fails on NaN/inf
         if not np.isfinite(cond) or cond > self.model.ik.max_condition:
-            raise KinematicsError(f"singular Jacobian at t = {t:.4g} s (condition number {cond:.3g})")
+            raise KinematicsError(f"singular Jacobian at t = {t:.4g} s (condition number {cond:.3g} exceeds "
+                                  f"ik.max_condition = {self.model.ik.max_condition:.3g})")
 
     def follow(self, t, p, dp, ddp, guess=None) -> JointMotion:
         """Joint motion following the global target path (p, ṗ, p̈) with the law of Eq. (6)."""

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from ..backends import create, unavailable_reason
-from ..errors import FlexchaosError
+from ..errors import FlexchaosError, SimulationError
 from ..models import load_model
 from ..models.loader import resolve
 from ..results import package_versions, save
@@ -114,6 +114,7 @@ def run_report(model="controllable_robot", backends=("fe", "exudyn", "mujoco"), 
         raise FlexchaosError(f"cannot write to the output folder {out}: {exc.strerror or exc}") from None
     m = load_model(model)
     model_ref = str(resolve(model)) if not hasattr(model, "hash") else m.name
+    _refuse_other_model(out, m)
     t_start = time.perf_counter()
     walls: dict = {}
     S = {"model": m.name, "model_hash": m.hash, "preset": preset, "preset_settings": _jsonable(P.__dict__),
@@ -155,15 +156,24 @@ def run_report(model="controllable_robot", backends=("fe", "exudyn", "mujoco"), 
                                          S["backends"]["fe"]["f1_test_pose_hz"], f"f1_vs_fe.{name}"))
 
     # 2. the response at the paper's settings
-    for name, sim in sims.items():
+    for name, sim in list(sims.items()):
         t0 = time.perf_counter()
-        with _Timer(walls, f"{name}: response ({P.t_end:g} s)"):
-            ds = sim.simulate(t_end=P.t_end, progress=True)
+        try:
+            with _Timer(walls, f"{name}: response ({P.t_end:g} s)"):
+                ds = sim.simulate(t_end=P.t_end, progress=True)
+        except SimulationError as exc:     # diverged: this backend is reported as failed, the others go on
+            _say(f"{name}: the response run failed: {exc}")
+            S["skipped"][name] = f"the response run failed: {exc}"
+            del sims[name], S["backends"][name]
+            S["checks"] = [c for c in S["checks"] if c["backend"] != name]
+            continue
         ds.attrs["wall_s"] = time.perf_counter() - t0
         save(ds, out / f"{name}_response.nc")
         responses[name] = ds
         S["backends"][name]["wall_s"] += time.perf_counter() - t0
         S["backends"][name]["response"] = _response_summary(ds, P)
+    if not sims:
+        raise FlexchaosError("no backend produced a response: " + "; ".join(f"{k}: {v}" for k, v in S["skipped"].items()))
     if "fe" in responses:
         ref = S["backends"]["fe"]["response"]
         for name in responses:
@@ -207,7 +217,7 @@ def run_report(model="controllable_robot", backends=("fe", "exudyn", "mujoco"), 
                 S["backends"][name]["benettin"] = {"exponent": res.exponent, "running_final": float(res.running[-1]),
                                                    "stderr": res.stderr, "t_align": res.t_align,
                                                    **{k: v for k, v in b.items()}}
-            except NotImplementedError as exc:
+            except (NotImplementedError, SimulationError) as exc:
                 S["backends"][name]["mle_model"] = None
                 S["backends"][name]["benettin"] = {"error": str(exc)}
     if "fe" in sims and S["backends"]["fe"].get("mle_model") is not None:
@@ -250,17 +260,66 @@ def run_report(model="controllable_robot", backends=("fe", "exudyn", "mujoco"), 
     S["verdict"] = _verdict(S)
     S["provenance"] = {"versions": package_versions("exudyn", "mujoco", "pin", "numba"),
                        "model_hash": m.hash, "model": model_ref, "settings": {n: json.loads(ds.attrs["settings"])
-                                                                          for n, ds in responses.items()}}
+                                                                          for n, ds in responses.items()},
+                       "seeds": {"zero_one": 0, "surrogates": 0, "benettin": 0, "sweeps": 0}}
     S["wall_s"] = time.perf_counter() - t_start
-    (out / "summary.json").write_text(json.dumps(_jsonable(S), indent=2, allow_nan=False))
-    md = _markdown(S, figs)
-    (out / "report.md").write_text(md)
-    (out / "index.html").write_text(_html(S, figs, out))
+    _write_text(out / "summary.json", json.dumps(_jsonable(S), indent=2, allow_nan=False))
+    _write_text(out / "report.md", _markdown(S, figs))
+    _write_text(out / "index.html", _html(S, figs, out))
     _say(f"written to {out} in {S['wall_s']:.1f} s")
     return S
 
 
 # ---------------------------------------------------------------------------- helpers
+def _refuse_other_model(out: Path, m):
+    """An output folder holds the results of one model: refuse to resume or mix in another."""
+    found = []
+    summary = out / "summary.json"
+    if summary.is_file():
+        try:
+            old = json.loads(summary.read_text())
+            found.append((summary, old.get("model"), old.get("model_hash")))
+        except (OSError, ValueError):
+            pass                 # unreadable: rewritten at the end of this run
+    for manifest in sorted((out / "sweeps").glob("*/sweep.json")):
+        try:
+            params = json.loads(manifest.read_text()).get("params") or []
+        except (OSError, ValueError, AttributeError):
+            continue             # run_sweep checks every point of such a folder itself
+        hashes = {p.get("model_hash") for p in params if isinstance(p, dict)}
+        found += [(manifest, None, h) for h in hashes if h is not None]
+    for nc in sorted(out.glob("*.nc")):
+        try:
+            import xarray as xr
+            with xr.open_dataset(nc, engine="h5netcdf") as ds:
+                found.append((nc, ds.attrs.get("model_name"), ds.attrs.get("model_hash")))
+        except Exception:
+            continue             # a truncated file from a crash: rewritten by this run
+    for path, name, h in found:
+        if h is not None and h != m.hash:
+            raise FlexchaosError(
+                f"{out} holds results for another model ({path.relative_to(out)}: "
+                f"{'model ' + repr(name) + ', ' if name else ''}hash {h}); this run is for model {m.name!r} "
+                f"(hash {m.hash}). Results of different models are never mixed: use another --out or remove {out}")
+
+
+def _write_text(path: Path, text: str):
+    """Write a text output atomically (temporary file + rename); a failure names the file."""
+    import os
+    import tempfile
+    tmp = None
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except OSError as exc:
+        if tmp is not None:
+            Path(tmp).unlink(missing_ok=True)
+        raise FlexchaosError(f"cannot write {path}: {exc.strerror or exc} (results written so far are kept "
+                             f"in {path.parent})") from None
+
+
 def _zero_one_step(x):
     """The toolkit's suggested subsampling for flows, capped so that at least 500 points remain."""
     from ..analysis.zero_one import suggest_subsampling
@@ -388,8 +447,20 @@ def _verdict(S):
 
 # ---------------------------------------------------------------------------- figures
 def _save(fig, out, name):
+    import os
+    import tempfile
     p = out / "figures" / f"{name}.png"
-    fig.savefig(p, dpi=100)
+    tmp = None
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".part.png", dir=p.parent)
+        os.close(fd)
+        fig.savefig(tmp, dpi=100, format="png")
+        os.replace(tmp, p)
+    except OSError as exc:
+        if tmp is not None:
+            Path(tmp).unlink(missing_ok=True)
+        raise FlexchaosError(f"cannot write {p}: {exc.strerror or exc} (results written so far are kept "
+                             f"in {out})") from None
     return p
 
 
