@@ -154,3 +154,35 @@ def test_cli_unknown_case_is_a_clean_error(tmp_path, capsys):
     from flexchaos.cli import main
     assert main(["bench", "--case", "nope", "--out", str(tmp_path)]) == 2
     assert "unknown case" in capsys.readouterr().err
+
+
+# ---------------------------------------------------------------- full cases (slow)
+@pytest.mark.slow
+@pytest.mark.skipif("fe" not in INSTALLED, reason="fe backend not installed")
+def test_spin_up_fe_diverges_without_and_matches_kane_with_geometric_stiffness():
+    ref, _ = B.spin_up_reference()
+    plain, notes = B.run_spin_up("fe", {"refine": 1}, 200)
+    assert all(v is None for v in plain.values()) and all("diverged" in n for n in notes.values())
+    gs, _ = B.run_spin_up("fe+gs", {"refine": 4, "geometric_stiffness": True}, 800)
+    for q, v in ref.items():
+        assert abs(gs[q] - v) < 5e-4 * abs(v), q          # measured <= 1.1e-4 at this level (docs/bench.md)
+
+
+@pytest.mark.slow
+@pytest.mark.skipif("exudyn" not in INSTALLED, reason="exudyn not installed")
+def test_slider_crank_fe_geometric_stiffness_against_the_exudyn_reference():
+    ref, _ = B.slider_crank_reference()
+    gs, _ = B.run_slider_crank("fe+gs", {"refine": 1, "geometric_stiffness": True}, 200)
+    plain, _ = B.run_slider_crank("fe", {"refine": 1}, 200)
+    r = ref["mid_max_over_L"]
+    assert abs(gs["mid_max_over_L"] - r) < 5e-3 * r        # measured 1.5e-3
+    assert plain["mid_max_over_L"] > 1.15 * r               # KED without geometric stiffness: +22 %
+
+
+@pytest.mark.slow
+@pytest.mark.skipif("exudyn" not in INSTALLED, reason="exudyn not installed")
+def test_rotating_beam_exudyn_finest_level():
+    runs = B.run_case("rotating_beam", "exudyn", levels=[2])
+    ref, _ = B.rotating_reference()
+    for q, v in ref.items():
+        assert abs(runs[0].values[q] - v) < 2e-3 * v, q     # measured <= 9.6e-4 (delta = 10)
