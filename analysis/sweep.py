@@ -130,16 +130,9 @@ def point_seeds(seed: int, n: int) -> list[int]:
 
 
 def _atomic_write_bytes(path: Path, data: bytes):
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    """Temporary file + fsync + rename; a full disk or unwritable folder is a FlexchaosError."""
+    from flexchaos.results import write_bytes_atomic
+    write_bytes_atomic(path, data)
 
 
 def _point_path(out: Path, i: int, ext: str = "json") -> Path:

@@ -160,38 +160,52 @@ def save(ds: xr.Dataset, path: str | os.PathLike) -> Path:
     """Write ``ds`` to NetCDF atomically: a temporary file in the same folder, then rename.
 
     Non-finite data is refused (:class:`SimulationError`): no NaN ever reaches a result file.
-    A failed write (unwritable folder, full disk) removes its temporary file, leaves any earlier
-    file at ``path`` untouched and raises a :class:`FlexchaosError` naming the file. Wall-clock
-    attrs (:data:`NONDETERMINISTIC_ATTRS`) are not written: the same inputs give the same bytes."""
+    The file is encoded in memory first and written with plain OS calls, so a failed write
+    (unwritable folder, full disk) is an ``OSError`` here, never an HDF5 error inside h5py (which
+    on a full disk raised RuntimeError and then crashed the interpreter at exit); it removes the
+    temporary file, leaves any earlier file at ``path`` untouched and raises a
+    :class:`FlexchaosError` naming the file. Wall-clock attrs (:data:`NONDETERMINISTIC_ATTRS`)
+    are not written: the same inputs give the same bytes."""
     path = Path(path)
     check_finite(ds, str(path))
-    ds = without_wall_times(ds)
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
-        os.close(fd)
-    except OSError as exc:
-        raise FlexchaosError(f"cannot write {path}: {exc.strerror or exc}") from None
-    try:
-        ds.to_netcdf(tmp, engine="h5netcdf")
-        _fsync(tmp)
-        os.replace(tmp, path)
-    except OSError as exc:
-        Path(tmp).unlink(missing_ok=True)
-        raise FlexchaosError(f"cannot write {path}: {exc.strerror or exc}") from None
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    data = bytes(without_wall_times(ds).to_netcdf(engine="h5netcdf"))
+    write_bytes_atomic(path, data)
     return path
 
 
-def _fsync(path):
-    """Flush a finished temporary file to disk before it is renamed into place."""
-    fd = os.open(path, os.O_RDONLY)
+def _umask() -> int:
+    old = os.umask(0o022)
+    os.umask(old)
+    return old
+
+
+_UMASK = _umask()
+
+
+def write_bytes_atomic(path: str | os.PathLike, data: bytes) -> Path:
+    """``data`` to ``path`` through a temporary file in the same folder, fsync and rename; an
+    OS failure (no folder, permissions, full disk or quota) is a :class:`FlexchaosError` naming
+    the file, and leaves neither a partial file nor a changed ``path`` behind."""
+    path = Path(path)
+    tmp = None
     try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+        os.fchmod(fd, 0o666 & ~_UMASK)          # mkstemp's 0600 would hide results from co-workers
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except OSError as exc:
+        if tmp is not None:
+            Path(tmp).unlink(missing_ok=True)
+        raise FlexchaosError(f"cannot write {path}: {exc.strerror or exc}") from None
+    except BaseException:
+        if tmp is not None:
+            Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
 
 
 def load(path: str | os.PathLike) -> xr.Dataset:

@@ -305,19 +305,15 @@ def _refuse_other_model(out: Path, m):
 
 def _write_text(path: Path, text: str):
     """Write a text output atomically (temporary file + rename); a failure names the file."""
-    import os
-    import tempfile
-    tmp = None
+    _write_kept(path, text.encode("utf-8"))
+
+
+def _write_kept(path: Path, data: bytes):
+    from ..results import write_bytes_atomic
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except OSError as exc:
-        if tmp is not None:
-            Path(tmp).unlink(missing_ok=True)
-        raise FlexchaosError(f"cannot write {path}: {exc.strerror or exc} (results written so far are kept "
-                             f"in {path.parent})") from None
+        write_bytes_atomic(path, data)
+    except FlexchaosError as exc:
+        raise FlexchaosError(f"{exc} (results written so far are kept in {path.parent})") from None
 
 
 def _zero_one_step(x):
@@ -447,20 +443,11 @@ def _verdict(S):
 
 # ---------------------------------------------------------------------------- figures
 def _save(fig, out, name):
-    import os
-    import tempfile
+    import io
     p = out / "figures" / f"{name}.png"
-    tmp = None
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".part.png", dir=p.parent)
-        os.close(fd)
-        fig.savefig(tmp, dpi=100, format="png")
-        os.replace(tmp, p)
-    except OSError as exc:
-        if tmp is not None:
-            Path(tmp).unlink(missing_ok=True)
-        raise FlexchaosError(f"cannot write {p}: {exc.strerror or exc} (results written so far are kept "
-                             f"in {out})") from None
+    buf = io.BytesIO()
+    fig.savefig(buf, dpi=100, format="png")
+    _write_kept(p, buf.getvalue())
     return p
 
 

@@ -145,8 +145,8 @@ def cmd_schema(args):
     from ..models import json_schema
     text = json.dumps(json_schema(), indent=2)
     if args.out:
-        with open(args.out, "w") as fh:
-            fh.write(text + "\n")
+        from ..results import write_bytes_atomic
+        write_bytes_atomic(args.out, (text + "\n").encode())
     else:
         sys.stdout.write(text + "\n")
     return 0
