@@ -315,3 +315,17 @@ def test_slider_crank_chain_against_fe():
     assert abs(float(ds.x[0])) < 1e-9 and abs(float(ds.vx[0])) < 1e-6
     with pytest.raises(SimulationError):                  # the rod option has no rigid members yet
         create("mujoco", "bench_slider_crank", approximation="rod")
+
+
+def test_rod_slider_against_chain_and_fe():
+    """The slider-crank with a flexible crank (the rod cannot build rigid members): the rod's
+    slider (a cluster body on a slide joint) gives the chain's and fe's frequencies to 0.5 %."""
+    from flexchaos.models import load_model
+    m = load_model("bench_slider_crank")
+    members = [x.model_copy(update={"rigid": False, "second_moment": 6.361725124e-11, "elements": 2})
+               if x.name == "crank" else x for x in m.members]
+    m = m.model_copy(update={"members": members})
+    f_rod = create("mujoco", m, approximation="rod").modes(n=3).frequency_hz.values
+    f_chain = create("mujoco", m).modes(n=3).frequency_hz.values
+    f_fe = create("fe", m).modes(n=3).frequency_hz.values
+    assert np.all(np.abs(f_rod / f_fe - 1) < 0.005) and np.all(np.abs(f_rod / f_chain - 1) < 0.005), (f_rod, f_chain, f_fe)
