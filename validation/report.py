@@ -47,6 +47,14 @@ class Preset:
     benettin: dict = field(default_factory=dict)         # per backend ("fe") and for the others ("other")
     sweep_backends: tuple = ("fe",)      # backends that run the sweeps (others: main run only)
     n_surrogates: int = 19
+    other_sweeps: dict = field(default_factory=dict)    # coarser sweep settings for backends other than fe
+
+    def for_backend(self, name: str) -> "Preset":
+        """The preset as a backend's sweeps see it (``other_sweeps`` overrides for non-fe backends)."""
+        if name == "fe" or not self.other_sweeps:
+            return self
+        from dataclasses import replace
+        return replace(self, **self.other_sweeps)
 
 
 PRESETS = {
@@ -63,7 +71,12 @@ PRESETS = {
                     bif_transient_periods=20, benettin={
                         "fe": {"dt": 1e-3, "t_transient": 5.0, "t_total": 60.0, "renorm_interval": 0.5},
                         "other": {"dt": None, "t_transient": 5.0, "t_total": 30.0, "renorm_interval": 0.5}},
-                    sweep_backends=("fe", "exudyn", "mujoco"), n_surrogates=39),
+                    sweep_backends=("fe", "exudyn", "mujoco"), n_surrogates=39,
+                    # exudyn and mujoco cost 0.4-0.6 s per simulated second (fe: 0.03): three points per
+                    # sweep, 40 s runs and ten periods per bifurcation point keep the preset near 15 min
+                    other_sweeps={"radii": (0.03, 0.05, 0.09), "omegas": (0.8, 1.5708, 2.5), "n_poses": 8,
+                                  "bif_freqs": (0.08, 0.12, 0.16), "bif_periods": 10, "bif_transient_periods": 4,
+                                  "t_end": 40.0, "t_transient": 10.0}),
     # a tiny run of every part, for the tests
     "smoke": Preset(t_end=8.0, t_transient=2.0, radii=(0.03, 0.05), omegas=(1.0, 1.5708), n_poses=3,
                     bif_freqs=(0.1, 0.16), bif_periods=4, bif_transient_periods=1,
@@ -232,6 +245,7 @@ def run_report(model="controllable_robot", backends=("fe", "exudyn", "mujoco"), 
     from ..analysis import run_sweep
     sw = {}
     for name in sweep_names:
+        P = PRESETS[preset].for_backend(name)
         sw[name] = {}
         with _Timer(walls, f"{name}: f1 along the trajectory vs R"):
             sw[name]["f1_R"] = run_sweep(tasks.f1_along_trajectory,
@@ -254,6 +268,7 @@ def run_report(model="controllable_robot", backends=("fe", "exudyn", "mujoco"), 
                                           "dt": m.solver.dt} for f in P.bif_freqs],
                                         out / "sweeps" / f"{name}_bifurcation", jobs=jobs, scheduler=scheduler)
         S["backends"][name]["sweeps"] = _sweep_summary(sw[name], P)
+    P = PRESETS[preset]
     figs.update(_fig_sweeps(sw, P, out))
 
     # 5. verdict, provenance, output
@@ -520,32 +535,43 @@ def _fig_divergence(ros_all, out):
 
 
 def _fig_sweeps(sw, P, out):
+    """Figs. 5, 12, 13, 14; each backend's sweep at its own preset resolution (``for_backend``)."""
     from ..analysis import FailedPoint
     Figure = _fig()
     res = {}
     if not sw:
         return res
+
+    def val(r, *path, default=None):
+        if isinstance(r, FailedPoint):
+            return default
+        for p in path:
+            r = r[p]
+        return r
+
     fig = Figure(figsize=(10, 3.5), layout="constrained")
     ax = fig.subplots(1, 2)
     for name, s in sw.items():
-        f = [None if isinstance(r, FailedPoint) else r["f1_mean"] for r in s["f1_R"]]
-        ax[0].plot(P.radii, f, "o-", label=name)
-        fm = [None if isinstance(r, FailedPoint) else r["f1_min"] for r in s["f1_R"]]
-        fx = [None if isinstance(r, FailedPoint) else r["f1_max"] for r in s["f1_R"]]
-        ax[0].fill_between(P.radii, fm, fx, alpha=0.2)
-        ax[1].plot(P.omegas, [f[list(P.radii).index(0.05)] if 0.05 in P.radii else f[0]] * len(P.omegas), "o-",
-                   label=f"{name} (frozen poses: independent of ω)")
+        Pb = P.for_backend(name)
+        f = [val(r, "f1_mean") for r in s["f1_R"]]
+        ax[0].plot(Pb.radii, f, "o-", label=name)
+        ax[0].fill_between(Pb.radii, [val(r, "f1_min") for r in s["f1_R"]], [val(r, "f1_max") for r in s["f1_R"]],
+                           alpha=0.2)
+        f005 = f[list(Pb.radii).index(0.05)] if 0.05 in Pb.radii else f[0]
+        ax[1].plot(Pb.omegas, [f005] * len(Pb.omegas), "o-", label=f"{name} (frozen poses: independent of ω)")
     ax[0].set(xlabel="R [m]", ylabel="f1 [Hz] (mean over one revolution)", title="Fig. 5a: f1 vs R (ω = 0.5π)")
     ax[1].set(xlabel="ω [rad/s]", ylabel="f1 [Hz]", title="Fig. 5b: f1 vs ω (R = 0.05 m)")
-    ax[0].legend(); ax[1].legend(fontsize=7)
+    ax[0].legend()
+    ax[1].legend(fontsize=7)
     res["fig5"] = [_save(fig, out, "fig5_f1")]
-    for key, xs, lab in (("mle_R", P.radii, "R [m]"), ("mle_w", P.omegas, "ω [rad/s]")):
+    for key, attr, lab in (("mle_R", "radii", "R [m]"), ("mle_w", "omegas", "ω [rad/s]")):
         fig = Figure(figsize=(12, 3.5), layout="constrained")
         ax = fig.subplots(1, 4)
         for name, s in sw.items():
+            xs = getattr(P.for_backend(name), attr)
             for k, c in enumerate(("x", "y", "rz", "combined")):
-                ys = [None if isinstance(r, FailedPoint) else r[c]["mle"] for r in s[key]]
-                dv = [False if isinstance(r, FailedPoint) else r[c]["exponential_divergence"] for r in s[key]]
+                ys = [val(r, c, "mle") for r in s[key]]
+                dv = [val(r, c, "exponential_divergence", default=False) for r in s[key]]
                 ax[k].plot(xs, ys, "o-", label=f"{name} (Rosenstein slope)")
                 ax[k].scatter([x for x, d in zip(xs, dv) if d], [y for y, d in zip(ys, dv) if d], marker="*", s=80,
                               color="C3", label="exponential divergence" if k == 0 else None)
@@ -556,18 +582,19 @@ def _fig_sweeps(sw, P, out):
         res[key] = [_save(fig, out, f"fig{13 if key == 'mle_R' else 14}_{key}")]
     paths = []
     for name, s in sw.items():
+        Pb = P.for_backend(name)
         fig = Figure(figsize=(12, 3.5), layout="constrained")
         ax = fig.subplots(1, 3)
         for k, ch in enumerate(CHANNELS):
-            for f, r in zip(P.bif_freqs, s["bif"]):
+            for f, r in zip(Pb.bif_freqs, s["bif"]):
                 if isinstance(r, FailedPoint):
                     ax[k].axvline(f, color="C3", lw=0.5)
                     continue
-                y = np.asarray(r[ch])[P.bif_transient_periods:]
+                y = np.asarray(r[ch])[Pb.bif_transient_periods:]
                 ax[k].scatter(np.full(y.size, f), y, s=6, color="k")
             ax[k].set(xlabel="excitation frequency [Hz]", ylabel=f"{ch} once per period")
-        fig.suptitle(f"{name}: bifurcation diagram (Fig. 12): {P.bif_periods} periods per point, first "
-                     f"{P.bif_transient_periods} dropped; one point per frequency = period-1 motion")
+        fig.suptitle(f"{name}: bifurcation diagram (Fig. 12): {Pb.bif_periods} periods per point, first "
+                     f"{Pb.bif_transient_periods} dropped; one point per frequency = period-1 motion")
         paths.append(_save(fig, out, f"fig12_bifurcation_{name}"))
     res["bif"] = paths
     return res
