@@ -1,0 +1,182 @@
+"""Hardening, missing pieces (issue 7, item 7): an engine that is not installed, an unwritable
+output folder, a full disk (a real 64 KiB tmpfs when this runs as root and may mount, and a
+failing writer everywhere) -- each a clear message, exit 2, nothing already written lost."""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import io
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from flexchaos import backends
+from flexchaos.cli import main
+from flexchaos.errors import BackendUnavailable, FlexchaosError
+from flexchaos.results import load, save
+
+
+def _run(argv):
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        rc = main(argv)
+    return rc, out.getvalue(), err.getvalue()
+
+
+@pytest.fixture
+def no_exudyn(monkeypatch):
+    """The registry sees no exudyn engine (as on a machine without the extra)."""
+    real = backends.importlib.util.find_spec
+    monkeypatch.setattr(backends.importlib.util, "find_spec",
+                        lambda name, *a: None if name == "exudyn" else real(name, *a))
+
+
+def test_engine_not_installed_names_the_extra(no_exudyn, tmp_path):
+    with pytest.raises(BackendUnavailable, match=r"needs the exudyn engine, which is not installed: "
+                                                 r"pip install 'flexchaos\[exudyn\]'"):
+        backends.create("exudyn", "controllable_robot")
+    rc, _, err = _run(["simulate", "--backend", "exudyn", "--t-end", "1", "--out", str(tmp_path / "r.nc")])
+    assert rc == 2 and "pip install 'flexchaos[exudyn]'" in err and "Traceback" not in err
+    assert not (tmp_path / "r.nc").exists()
+    rc, _, err = _run(["modes", "--backend", "exudyn"])
+    assert rc == 2 and "not installed" in err
+    assert "exudyn" not in backends.available() and "fe" in backends.available()
+
+
+def test_report_skips_a_backend_without_its_engine(no_exudyn, tmp_path):
+    from flexchaos.validation.report import run_report
+    with pytest.raises(FlexchaosError, match="no backend could run: exudyn: backend 'exudyn' needs the exudyn"):
+        run_report("controllable_robot", backends=("exudyn",), preset="smoke", out=tmp_path)
+
+
+def test_unwritable_output_folder_for_simulate_and_schema(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    rc, _, err = _run(["simulate", "--t-end", "0.5", "--quiet", "--out", str(blocker / "sub" / "r.nc")])
+    assert rc == 2 and f"cannot write {blocker / 'sub' / 'r.nc'}" in err and "Traceback" not in err
+    rc, _, err = _run(["schema", "--out", str(blocker / "schema.json")])
+    assert rc == 2 and "cannot write" in err and "Traceback" not in err
+    d = tmp_path / "dir.nc"
+    d.mkdir()                                         # the output name is a folder
+    rc, _, err = _run(["simulate", "--t-end", "0.5", "--quiet", "--out", str(d)])
+    assert rc == 2 and "cannot write" in err and d.is_dir()
+    assert not list(tmp_path.rglob("*.part"))
+
+
+def _ds(n=50):
+    t = np.arange(n) * 0.01
+    return xr.Dataset({"x": ("time", np.sin(t))}, coords={"time": t}, attrs={"backend": "test"})
+
+
+def test_a_failing_writer_keeps_the_earlier_file(tmp_path, monkeypatch):
+    p = tmp_path / "r.nc"
+    save(_ds(), p)
+    before = p.read_bytes()
+    real_fdopen = os.fdopen
+
+    class Full:
+        def __init__(self, fh):
+            self.fh = fh
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *a):
+            self.fh.close()
+
+        def write(self, data):
+            self.fh.write(data[: len(data) // 2])     # half of it, then the disk is full
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+        def __getattr__(self, k):
+            return getattr(self.fh, k)
+
+    monkeypatch.setattr(os, "fdopen", lambda fd, *a, **k: Full(real_fdopen(fd, *a, **k)))
+    with pytest.raises(FlexchaosError, match=r"cannot write .*r\.nc: No space left on device"):
+        save(_ds(80), p)
+    monkeypatch.undo()
+    assert p.read_bytes() == before and load(p).sizes["time"] == 50
+    assert not list(tmp_path.glob(".*part"))
+
+
+@pytest.fixture
+def tiny_disk(tmp_path):
+    """A real 64 KiB filesystem (tmpfs); skipped where mounting is not allowed."""
+    mnt = tmp_path / "disk"
+    mnt.mkdir()
+    if os.geteuid() != 0:
+        pytest.skip("mounting a small tmpfs needs root")
+    r = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(mnt)], capture_output=True, text=True)
+    if r.returncode != 0:
+        pytest.skip(f"cannot mount a small tmpfs here: {r.stderr.strip()}")
+    try:
+        yield mnt
+    finally:
+        subprocess.run(["umount", "-l", str(mnt)], capture_output=True)
+
+
+def test_full_disk_simulate_is_a_clear_error_and_keeps_the_earlier_file(tiny_disk):
+    out = tiny_disk / "run.nc"
+    cmd = [sys.executable, "-m", "flexchaos", "simulate", "--t-end", "1", "--quiet", "--out", str(out)]
+    assert subprocess.run(cmd, capture_output=True, text=True, timeout=120).returncode == 0
+    before = out.read_bytes()
+    cmd[cmd.index("1")] = "40"                       # 4001 samples do not fit in what is left
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    # before the fix: h5py RuntimeErrors, then SIGSEGV at exit (returncode -11 / 139)
+    assert r.returncode == 2, r.stderr[-2000:]
+    assert r.stderr.strip() == f"flexchaos: error: cannot write {out}: No space left on device"
+    assert out.read_bytes() == before
+    assert sorted(p.name for p in tiny_disk.iterdir()) == ["run.nc"]
+
+
+def test_full_disk_during_a_sweep_keeps_the_finished_points(tiny_disk):
+    from flexchaos.analysis.sweep import run_sweep
+    from flexchaos.analysis.testsystems import demo_point
+    filler = tiny_disk / "filler"
+    params = [{"r": float(r), "n": 50} for r in np.linspace(3.6, 4.0, 6)]
+    run_sweep(demo_point, params[:3], tiny_disk / "warm", progress=False)
+    filler.write_bytes(b"\0" * (64 * 1024 - 24 * 1024))       # leave a few KiB
+    with pytest.raises(FlexchaosError, match="No space left on device"):
+        run_sweep(demo_point, params, tiny_disk / "s", progress=False)
+    kept = sorted((tiny_disk / "s").glob("point_*.json"))
+    for f in kept:                                       # whatever was written reads as a result
+        assert json.loads(f.read_text())["status"] == "ok"
+    filler.unlink()                                      # space again: the sweep resumes
+    res = run_sweep(demo_point, params, tiny_disk / "s", progress=False)
+    assert res == run_sweep(demo_point, params, tiny_disk.parent / "ref", progress=False)
+    assert not list(tiny_disk.rglob("*.part"))
+
+
+def test_full_disk_while_writing_the_report_keeps_data_and_sweeps(tmp_path, monkeypatch):
+    """The last writes (figures, summary, pages) fail: a clear error; the NetCDF data and every
+    sweep point stay, and a rerun once there is room completes from them."""
+    from flexchaos.validation import report as rep
+    monkeypatch.setattr(rep, "PRESETS", {**rep.PRESETS, "tiny": rep.Preset(
+        t_end=4.0, t_transient=1.0, radii=(0.05,), omegas=(1.5708,), n_poses=2, bif_freqs=(0.16,), bif_periods=2,
+        bif_transient_periods=1, benettin={"fe": {"dt": 1e-3, "t_transient": 0.5, "t_total": 1.0, "renorm_interval": 0.5},
+                                           "other": {"dt": None, "t_transient": 0.5, "t_total": 1.0,
+                                                     "renorm_interval": 0.5}},
+        n_surrogates=9)})
+    real = rep._write_kept
+
+    def full(path, data):
+        if path.name == "summary.json":
+            raise FlexchaosError(f"cannot write {path}: No space left on device (results written so far are kept "
+                                 f"in {path.parent})")
+        return real(path, data)
+
+    monkeypatch.setattr(rep, "_write_kept", full)
+    rc, _, err = _run(["report", "--backends", "fe", "--preset", "tiny", "--out", str(tmp_path)])
+    assert rc == 2 and "summary.json: No space left on device" in err and "Traceback" not in err
+    points = {p: p.read_bytes() for p in (tmp_path / "sweeps").rglob("point_*.json")}
+    assert len(points) == 4 and (tmp_path / "fe_response.nc").is_file()
+    monkeypatch.setattr(rep, "_write_kept", real)
+    S = rep.run_report("controllable_robot", backends=("fe",), preset="tiny", out=tmp_path)
+    assert S["backends"]["fe"]["sweeps"] and (tmp_path / "index.html").is_file()
+    assert {p: p.read_bytes() for p in points} == points       # the sweep points were reused
