@@ -65,8 +65,8 @@ PRESETS = {
                         "fe": {"dt": 1e-3, "t_transient": 5.0, "t_total": 20.0, "renorm_interval": 0.5},
                         # exudyn (generalized-alpha) and mujoco (discrete) damp high modes: their own step
                         "other": {"dt": None, "t_transient": 2.0, "t_total": 8.0, "renorm_interval": 0.5}}),
-    "paper": Preset(t_end=200.0, t_transient=20.0, radii=tuple(np.round(np.linspace(0.01, 0.13, 9), 4)),
-                    omegas=tuple(np.round(np.linspace(0.25, 3.0, 12), 4)), n_poses=16,
+    "paper": Preset(t_end=200.0, t_transient=20.0, radii=(0.01, 0.03, 0.05, 0.07, 0.09, 0.11, 0.13),
+                    omegas=(0.25, 0.5, 0.75, 1.0, 1.25, 1.5708, 1.75, 2.0, 2.5, 3.0), n_poses=16,
                     bif_freqs=tuple(np.round(np.linspace(0.005, 0.16, 32), 4)), bif_periods=60,
                     bif_transient_periods=20, benettin={
                         "fe": {"dt": 1e-3, "t_transient": 5.0, "t_total": 60.0, "renorm_interval": 0.5},
@@ -557,7 +557,7 @@ def _fig_sweeps(sw, P, out):
         ax[0].plot(Pb.radii, f, "o-", label=name)
         ax[0].fill_between(Pb.radii, [val(r, "f1_min") for r in s["f1_R"]], [val(r, "f1_max") for r in s["f1_R"]],
                            alpha=0.2)
-        f005 = f[list(Pb.radii).index(0.05)] if 0.05 in Pb.radii else f[0]
+        f005 = f[int(np.argmin(np.abs(np.asarray(Pb.radii) - 0.05)))]
         ax[1].plot(Pb.omegas, [f005] * len(Pb.omegas), "o-", label=f"{name} (frozen poses: independent of ω)")
     ax[0].set(xlabel="R [m]", ylabel="f1 [Hz] (mean over one revolution)", title="Fig. 5a: f1 vs R (ω = 0.5π)")
     ax[1].set(xlabel="ω [rad/s]", ylabel="f1 [Hz]", title="Fig. 5b: f1 vs ω (R = 0.05 m)")
