@@ -6,6 +6,8 @@ from typing import Sequence
 
 import numpy as np
 
+from ..results import jsonable  # noqa: F401  (re-exported: the one converter)
+
 from flexchaos.errors import InputError
 
 
@@ -64,21 +66,3 @@ def time_step_of(data, dt: float | None) -> float | None:
 
 def _is_dataset(obj) -> bool:
     return type(obj).__name__ == "Dataset" and hasattr(obj, "data_vars")
-
-
-def jsonable(obj):
-    """Recursively convert numpy scalars/arrays (and tuples) into JSON-friendly Python types."""
-    if isinstance(obj, dict):
-        return {str(k): jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return jsonable(obj.tolist())
-    if isinstance(obj, np.bool_):
-        return bool(obj)
-    if isinstance(obj, np.integer):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        v = float(obj)
-        return v if np.isfinite(v) else None
-    return obj

@@ -68,19 +68,26 @@ def _attrs(kind: str, backend: str, model, settings: Mapping[str, Any], engines=
         "model_name": model.name,
         "model_hash": model.hash,
         "versions": json.dumps(package_versions(*engines), sort_keys=True),
-        "settings": json.dumps(_jsonable(settings), sort_keys=True),
+        "settings": json.dumps(jsonable(settings), sort_keys=True),
     }
 
 
-def _jsonable(obj):
+def jsonable(obj):
+    """Recursively convert numpy scalars/arrays, tuples and mappings into JSON types; NaN and
+    infinities become ``None`` (JSON has no NaN). The one converter of the project."""
     if isinstance(obj, Mapping):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
+        return {str(k): jsonable(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
+        return [jsonable(v) for v in obj]
     if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, (np.floating, np.integer)):
-        return obj.item()
+        return jsonable(obj.tolist())
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        v = float(obj)
+        return v if np.isfinite(v) else None
     return obj
 
 
@@ -119,7 +126,7 @@ def modes_dataset(frequencies_hz, *, backend: str, model, pose, settings: Mappin
     if shapes is not None:
         ds["shape"] = xr.DataArray(np.asarray(shapes, float), dims=("dof", "mode"))
     ds.attrs.update(_attrs("modes", backend, model, settings, engines))
-    ds.attrs["pose"] = json.dumps(_jsonable(pose))
+    ds.attrs["pose"] = json.dumps(jsonable(pose))
     return ds
 
 

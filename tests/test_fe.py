@@ -185,16 +185,10 @@ def test_cholesky_kernel():
 
 
 @pytest.fixture(scope="module")
-def frozen_decay_rate(robot):
+def frozen_decay_rate(fe_robot):
     """−ζ1·ω1 of the frozen structure, averaged over poses along the trajectory."""
-    from flexchaos.models.motion import plan_motion
-    sim = create("fe", robot)
-    rm = plan_motion(robot, np.linspace(0, 4, 9)[:-1])
-    rates = []
-    for k in range(rm.t.size):
-        md = sim.modes(list(rm.joints.theta[k, :5]), n=1)
-        rates.append(-float(md.damping_ratio[0]) * 2 * np.pi * float(md.frequency_hz[0]))
-    return float(np.mean(rates))
+    from flexchaos.validation.tasks import modal_decay_rate
+    return modal_decay_rate(fe_robot)
 
 
 def test_model_based_lle_is_the_least_damped_mode(fe_robot, frozen_decay_rate):

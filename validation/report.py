@@ -26,7 +26,7 @@ from ..backends import create, unavailable_reason
 from ..errors import FlexchaosError, SimulationError
 from ..models import load_model
 from ..models.loader import resolve
-from ..results import package_versions, save
+from ..results import jsonable, package_versions, save
 from . import tasks
 from .tolerances import check
 
@@ -130,7 +130,7 @@ def run_report(model="controllable_robot", backends=("fe", "exudyn", "mujoco"), 
     _refuse_other_model(out, m)
     t_start = time.perf_counter()
     walls: dict = {}
-    S = {"model": m.name, "model_hash": m.hash, "preset": preset, "preset_settings": _jsonable(P.__dict__),
+    S = {"model": m.name, "model_hash": m.hash, "preset": preset, "preset_settings": jsonable(P.__dict__),
          "paper": {"f1_computed_hz": m.test_pose.computed_hz, "f1_measured_hz": m.test_pose.measured_hz,
                    "mle_rosenstein": PAPER_MLE}, "backends": {}, "skipped": {}, "checks": [], "wall_s_parts": walls}
     figs: dict = {}
@@ -234,7 +234,7 @@ def run_report(model="controllable_robot", backends=("fe", "exudyn", "mujoco"), 
                 S["backends"][name]["mle_model"] = None
                 S["backends"][name]["benettin"] = {"error": str(exc)}
     if "fe" in sims and S["backends"]["fe"].get("mle_model") is not None:
-        decay = _modal_decay(sims["fe"])
+        decay = tasks.modal_decay_rate(sims["fe"])
         S["backends"]["fe"]["modal_decay_rate"] = decay
         S["checks"].append(check("model-based exponent vs −ζ1ω1 of the frozen structure", "fe",
                                  S["backends"]["fe"]["mle_model"], decay, "model_lle_vs_modal_decay.fe"))
@@ -278,7 +278,7 @@ def run_report(model="controllable_robot", backends=("fe", "exudyn", "mujoco"), 
                                                                           for n, ds in responses.items()},
                        "seeds": {"zero_one": 0, "surrogates": 0, "benettin": 0, "sweeps": 0}}
     S["wall_s"] = time.perf_counter() - t_start
-    _write_text(out / "summary.json", json.dumps(_jsonable(S), indent=2, allow_nan=False))
+    _write_text(out / "summary.json", json.dumps(jsonable(S), indent=2, allow_nan=False))
     _write_text(out / "report.md", _markdown(S, figs))
     _write_text(out / "index.html", _html(S, figs, out))
     _say(f"written to {out} in {S['wall_s']:.1f} s")
@@ -345,22 +345,6 @@ def _f(x):
     return None if x is None or not np.isfinite(x) else float(x)
 
 
-def _jsonable(o):
-    if isinstance(o, dict):
-        return {str(k): _jsonable(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_jsonable(v) for v in o]
-    if isinstance(o, np.ndarray):
-        return _jsonable(o.tolist())
-    if isinstance(o, (np.floating, float)):
-        return None if not np.isfinite(o) else float(o)
-    if isinstance(o, (np.integer,)):
-        return int(o)
-    if isinstance(o, np.bool_):
-        return bool(o)
-    return o
-
-
 def _response_summary(ds, P):
     from ..analysis import amplitude_spectrum
     d = ds.sel(time=slice(P.t_transient, None))
@@ -379,16 +363,6 @@ def _ros_summary(r):
             {"mle": r.mle, "exponential_divergence": bool(r.exponential_divergence), "divergence_rise": r.divergence_rise,
              "r2": r.r2, "fit_range": list(r.fit_range), "delay": r.delay, "embedding_dimension": r.embedding_dimension,
              "mean_period": r.mean_period, "n_points": r.n_points}.items()}
-
-
-def _modal_decay(sim):
-    from ..models.motion import plan_motion
-    rm = plan_motion(sim.model, np.linspace(0, 2 * np.pi, 8, endpoint=False), omega=1.0, exact=True)
-    rates = []
-    for k in range(rm.t.size):
-        md = sim.modes(list(rm.joints.theta[k, :5]), n=1)
-        rates.append(-float(md.damping_ratio[0]) * 2 * np.pi * float(md.frequency_hz[0]))
-    return float(np.mean(rates))
 
 
 def _sweep_summary(sw, P):

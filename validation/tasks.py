@@ -58,3 +58,16 @@ def bifurcation_point(params, seed):
     pts = stroboscopic(ds.time.values, np.c_[ds.x.values, ds.y.values, ds.rz.values], period=1.0 / f)
     return {"times": pts.times.tolist(), "x": pts.values[:, 0].tolist(), "y": pts.values[:, 1].tolist(),
             "rz": pts.values[:, 2].tolist()}
+
+
+def modal_decay_rate(sim, n_poses: int = 8) -> float:
+    """−ζ1·ω1 of the frozen structure, averaged over poses spread evenly along one revolution:
+    the rate at which nearby trajectories of a linear model converge (the model-based exponent's
+    reference)."""
+    from ..models.motion import plan_motion
+    rm = plan_motion(sim.model, np.linspace(0, 2 * np.pi, n_poses, endpoint=False), omega=1.0, exact=True)
+    rates = []
+    for k in range(rm.t.size):
+        md = sim.modes(list(rm.joints.theta[k, :5]), n=1)
+        rates.append(-float(md.damping_ratio[0]) * 2 * np.pi * float(md.frequency_hz[0]))
+    return float(np.mean(rates))
