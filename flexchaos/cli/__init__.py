@@ -56,6 +56,10 @@ def main(argv=None) -> int:
     except FlexchaosError as exc:
         print(f"flexchaos: error: {exc}", file=sys.stderr)
         return exc.exit_code
+    except MemoryError as exc:      # e.g. --t-end 1e9: a user error too, not a crash
+        print(f"flexchaos: error: out of memory ({exc or 'MemoryError'}); use a shorter run (--t-end), a larger "
+              f"--dt or fewer points; finished results were kept", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print("flexchaos: interrupted; finished results were kept", file=sys.stderr)
         return 130

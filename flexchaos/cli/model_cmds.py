@@ -39,7 +39,7 @@ def make_simulator(args, verbose=True):
     opts = parse_options(args.option)
     try:
         return create(args.backend, args.model, **opts)
-    except TypeError as exc:
+    except (TypeError, ValueError) as exc:      # unknown keyword, or a value of the wrong kind (refine=abc)
         raise FlexchaosError(f"backend {args.backend!r}: bad option ({exc})") from None
 
 
@@ -54,9 +54,36 @@ def parse_pose(text):
     return val
 
 
+def check_pose(model, pose):
+    """A --pose for ``model`` validated like the model file's poses (``ModelError`` at ``--pose``)."""
+    if pose is None:
+        return None
+    from pydantic import ValidationError
+    from ..errors import ModelError
+    from ..models.loader import _problems
+    from ..models.schema import Pose, _LocatedError
+    if not isinstance(pose, (list, dict)):
+        raise FlexchaosError(f"--pose must be 'test', a JSON list of joint angles [rad] or a JSON object of motor "
+                             f"angles [deg], got {pose!r}")
+    key = "theta" if isinstance(pose, list) else "motors_deg"
+
+    def where(path):
+        return "--pose" + path[len(key):] if path.startswith(key) else f"--pose {path}".rstrip()
+    try:
+        p = Pose(**{key: pose})
+        model._check_pose(p, [])
+    except ValidationError as exc:
+        raise ModelError([(where(path), msg) for path, msg in _problems(exc)]) from None
+    except _LocatedError as exc:
+        raise ModelError([(where(".".join(map(str, exc.loc))), str(exc))]) from None
+    return pose
+
+
 def cmd_modes(args):
+    if args.n < 1:
+        raise FlexchaosError(f"--n must be at least 1, got {args.n}")
     sim = make_simulator(args)
-    ds = sim.modes(parse_pose(args.pose), n=args.n)
+    ds = sim.modes(check_pose(sim.model, parse_pose(args.pose)), n=args.n)
     f = [float(v) for v in ds.frequency_hz.values]
     if args.json:
         print(json.dumps({"backend": sim.name, "model": sim.model.name, "pose": json.loads(ds.attrs["pose"]),
