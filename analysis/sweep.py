@@ -7,7 +7,11 @@
   ``os.replace``), so an interrupted sweep resumes with only the missing points;
 * per-point seeds from ``numpy.random.SeedSequence(seed).spawn(n)``: results do not depend on the
   worker count or order;
-* a failed point is recorded (``status: failed`` with its reason) and the sweep goes on.
+* a failed point is recorded (``status: failed`` with its reason) and the sweep goes on;
+* a point whose worker died (killed process, lost dask worker) is not the point's failure: it is
+  submitted again on a fresh executor (``max_retries``) and never written as failed;
+* a point file is used only if it is a well-formed record for the same parameters and seed; a
+  file cut short by an older crash, or written for other settings, is recomputed.
 
 Folder layout: ``sweep.json`` (parameters, seed, function name), ``point_00000.json`` per point
 (dict results inline) and ``point_00000.nc`` for Dataset results.

@@ -202,3 +202,34 @@ def test_report_with_a_diverging_backend_reports_it_and_keeps_the_others(tmp_pat
     for f in tmp_path.glob("*.nc"):
         for v in load(f).data_vars.values():
             assert np.isfinite(v.values).all()
+
+
+def test_report_with_a_diverging_sweep_point_shows_a_gap_and_the_reason(tmp_path, monkeypatch):
+    from flexchaos.errors import DivergenceError
+    from flexchaos.validation import report as rep
+    from flexchaos.validation import tasks
+
+    real = tasks.chaos_indicators
+
+    def chaos(params, seed):
+        if params.get("radius") == 0.06:
+            raise DivergenceError("fe: the response blew up at t = 1.23 s (test)", t=1.23)
+        return real(params, seed)
+
+    monkeypatch.setattr(tasks, "chaos_indicators", chaos)
+    monkeypatch.setattr(rep, "PRESETS", {**rep.PRESETS, "tiny": rep.Preset(
+        t_end=4.0, t_transient=1.0, radii=(0.05, 0.06), omegas=(1.5708,), n_poses=2, bif_freqs=(0.16,), bif_periods=2,
+        bif_transient_periods=1, benettin={"fe": {"dt": 1e-3, "t_transient": 0.5, "t_total": 1.0, "renorm_interval": 0.5},
+                                           "other": {"dt": None, "t_transient": 0.5, "t_total": 1.0,
+                                                     "renorm_interval": 0.5}},
+        n_surrogates=9)})
+    S = rep.run_report("controllable_robot", backends=("fe",), preset="tiny", out=tmp_path)
+    sw = S["backends"]["fe"]["sweeps"]
+    assert sw["mle_vs_R"]["x"][1] is None and sw["mle_vs_R"]["x"][0] is not None
+    [f] = sw["failed_points"]
+    assert f["sweep"] == "mle_R" and f["index"] == 1 and f["params"]["radius"] == 0.06
+    assert "DivergenceError" in f["error"] and "t = 1.23 s" in f["error"]
+    for name in ("report.md", "index.html"):
+        text = re.sub(r"data:image/png;base64,[A-Za-z0-9+/=]+", "", (tmp_path / name).read_text())
+        assert "Failed sweep point" in text and "t = 1.23 s" in text and "NaN" not in text
+    assert (tmp_path / "figures" / "fig13_mle_R.png").is_file()

@@ -385,7 +385,15 @@ def _sweep_summary(sw, P):
                           "spread": {ch: [None if isinstance(r, FailedPoint) else
                                           float(np.ptp(np.asarray(r[ch])[P.bif_transient_periods:]))
                                           for r in sw["bif"]] for ch in CHANNELS}}
+    # a failed point is a gap in its figure and a line with its reason here, never a number
+    out["failed_points"] = [{"sweep": key, "index": r.index, "error": r.error,
+                             "params": {k: v for k, v in r.params.items() if k not in ("model", "model_hash")}}
+                            for key, res in sw.items() for r in res if isinstance(r, FailedPoint)]
     return out
+
+
+def _failed_points(S):
+    return [(n, f) for n, B in S["backends"].items() for f in B.get("sweeps", {}).get("failed_points", [])]
 
 
 def _verdict(S):
@@ -605,6 +613,8 @@ def _markdown(S, figs):
     L += ["| " + " | ".join(r) + " |" for r in _rows(S)]
     for name, why in S["skipped"].items():
         L.append(f"\nSkipped `{name}`: {why}")
+    for name, f in _failed_points(S):
+        L.append(f"\nFailed sweep point `{name}` {f['sweep']}[{f['index']}] ({json.dumps(f['params'])}): {f['error']}")
     L += ["", "## Checks", "", "| check | backend | value | reference | tolerance | passed |", "|---|---|---|---|---|---|"]
     for c in S["checks"]:
         L.append(f"| {c['name']} | {c['backend']} | {c['value']:.6g} | {c['reference']:.6g} | "
@@ -632,6 +642,9 @@ def _html(S, figs, out):
         f"<td>{c['value']:.6g}</td><td>{c['reference']:.6g}</td><td>{c['tolerance']:g} ({c['kind']})</td>"
         f"<td>{'pass' if c['passed'] else 'FAIL'}</td></tr>" for c in S["checks"])
     skipped = "".join(f"<p>Skipped <code>{html.escape(k)}</code>: {html.escape(v)}</p>" for k, v in S["skipped"].items())
+    skipped += "".join(f"<p class=failed>Failed sweep point <code>{html.escape(n)}</code> {html.escape(f['sweep'])}"
+                       f"[{f['index']}] ({html.escape(json.dumps(f['params']))}): {html.escape(f['error'])}</p>"
+                       for n, f in _failed_points(S))
     figures = "".join(img(p) for paths in figs.values() for p in paths)
     parts = ", ".join(f"{html.escape(k)} {v:.1f} s" for k, v in S["wall_s_parts"].items())
     return f"""<!DOCTYPE html>
