@@ -180,3 +180,38 @@ def test_full_disk_while_writing_the_report_keeps_data_and_sweeps(tmp_path, monk
     S = rep.run_report("controllable_robot", backends=("fe",), preset="tiny", out=tmp_path)
     assert S["backends"]["fe"]["sweeps"] and (tmp_path / "index.html").is_file()
     assert {p: p.read_bytes() for p in points} == points       # the sweep points were reused
+
+
+def test_calibrate_write_never_leaves_the_model_file_cut_short(tmp_path, monkeypatch):
+    """``calibrate --write`` rewrites a hand-edited model file: a full disk mid-write keeps the
+    old file whole (it used to be truncated by a plain write_text)."""
+    from flexchaos.models.loader import BUNDLED_DIR
+    from flexchaos.validation.calibration import Calibration, write_calibration
+    model = tmp_path / "robot.yaml"
+    model.write_text((BUNDLED_DIR / "controllable_robot.yaml").read_text())
+    os.chmod(model, 0o640)
+    before = model.read_bytes()
+    cal = Calibration(0.07, 6.84, 6.84, "fe", 3)
+    real_fdopen = os.fdopen
+
+    class Full:
+        def __init__(self, fh):
+            self.fh = fh
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *a):
+            self.fh.close()
+
+        def write(self, data):
+            self.fh.write(data[:100])
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    monkeypatch.setattr(os, "fdopen", lambda fd, *a, **k: Full(real_fdopen(fd, *a, **k)))
+    with pytest.raises(FlexchaosError, match="No space left on device"):
+        write_calibration(str(model), cal)
+    monkeypatch.undo()
+    assert model.read_bytes() == before and not list(tmp_path.glob(".*part"))
+    write_calibration(str(model), cal)                       # with room: written, mode kept
+    assert "stiffness_factor: 0.07  # calibrated" in model.read_text() and (model.stat().st_mode & 0o777) == 0o640

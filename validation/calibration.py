@@ -71,7 +71,11 @@ def write_calibration(model, cal: Calibration) -> Path:
     if n1 != 1 or n2 != 1:
         raise FlexchaosError(f"{path}: cannot find the 'stiffness_factor' and 'calibration' lines marked '# calibrated'")
     load_model_text_check(new, str(path))
-    path.write_text(new)
+    import os
+    from ..results import write_bytes_atomic
+    mode = path.stat().st_mode & 0o7777
+    write_bytes_atomic(path, new.encode("utf-8"))    # a hand-edited model file is never left cut short
+    os.chmod(path, mode)
     return path
 
 
