@@ -52,3 +52,17 @@ def test_cli_simulate_writes_netcdf(backend, tmp_path):
     assert main(["simulate", "--backend", backend, "--t-end", "0.2", "--out", str(out), "--quiet"]) == 0
     ds = load(out)
     assert ds.attrs["backend"] == backend and ds.sizes["time"] == 21
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("backend", names())
+def test_long_run_reaches_t_end(backend):
+    """The paper preset's 200 s runs: time round-off accumulated over 1e5-1e6 internal steps must
+    not make a backend refuse its last sample (it did on exudyn and mujoco)."""
+    why = unavailable_reason(backend)
+    if why:
+        pytest.skip(why)
+    from flexchaos.backends import create
+    ds = create(backend, "controllable_robot").simulate(t_end=200.0)
+    assert ds.sizes["time"] == 20001
+    assert float(ds.time[-1]) == pytest.approx(200.0)

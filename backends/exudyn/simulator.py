@@ -160,7 +160,10 @@ class ExudynSimulator(Simulator):
         ga.spectralRadius = self.rho_inf
         ga.useIndex2Constraints = False
         s.solution.file.write = False
-        s.solution.sensors.writePeriod = settings.dt
+        # Exudyn writes at the first step whose time reaches the next write time; with the time's
+        # round-off a sample could slip one internal step late. A period a hair shorter than dt
+        # (drift 2e-3 of a step after 2e4 samples) always hits the step on the output grid.
+        s.solution.sensors.writePeriod = settings.dt * (1.0 - 1e-7)
         s.solution.sensors.active = True
         s.show.statistics = False
         s.linearSolver.solverType = exu.LinearSolverType.EigenSparse
@@ -206,9 +209,15 @@ class ExudynSimulator(Simulator):
     def response(self, settings, motion, k, sysm, data) -> xr.Dataset:
         t = settings.time
         ts = data[0][:, 0]
-        if ts.size != t.size or np.abs(ts - t).max() > 1e-6 * settings.dt:
+        # the sample nearest to each grid time: the solver's time carries round-off, and Exudyn may
+        # add a sample at the very end; a match farther than 1 % of an internal step is an error
+        j = np.clip(np.searchsorted(ts, t), 1, max(ts.size - 1, 1))
+        j = np.where(np.abs(ts[j - 1] - t) <= np.abs(ts[np.minimum(j, ts.size - 1)] - t), j - 1, j)
+        h = settings.dt / self.substeps
+        if ts.size < t.size or np.abs(ts[j] - t).max() > 0.01 * h:
             raise SimulationError(f"exudyn: sensor samples do not match the output grid ({ts.size} samples, "
-                                  f"expected {t.size})")
+                                  f"expected {t.size}; worst offset {np.abs(ts[j] - t).max():.3g} s)")
+        data = [d[j] for d in data]
         tip = sysm.node_of(self.tool)
         ref = np.asarray(sysm.mbs.GetNodeParameter(tip, "referenceCoordinates"), float)
         q = ref + data[0][:, 1:]

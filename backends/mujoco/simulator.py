@@ -209,7 +209,8 @@ class Run:
         """``n_steps`` internal steps from the current time."""
         m, d = self.m, self.d
         times = d.time + self.h * np.arange(n_steps)
-        if times[-1] + self.h > self.motion.t[-1] + 1e-9:
+        # d.time accumulates round-off (about 1e-8 s after 2e6 steps): allow half a step
+        if times[-1] + self.h > self.motion.t[-1] + 0.5 * self.h:
             raise SimulationError(f"mujoco: cannot advance past the end of the planned motion (t = {self.motion.t[-1]:g} s)")
         self._controls(times)
         messages = []
