@@ -150,14 +150,31 @@ def _phase_table(model, radius, lk) -> _PhaseTable:
 
 
 def resolve_pose(model: RobotModel, pose) -> Pose:
-    """``None``/``"test"`` -> the test pose; a list of floats -> θ; a dict -> motor angles [deg]."""
+    """``None``/``"test"`` -> the test pose; a list of floats -> θ; a dict -> motor angles [deg].
+    Validated like the model's own poses (count, motor names, finite numbers): a bad pose is a
+    :class:`~flexchaos.errors.ModelError` naming ``pose``."""
+    from pydantic import ValidationError
+
+    from ..errors import ModelError
+    from .loader import _problems
+    from .schema import _LocatedError
     if pose is None or (isinstance(pose, str) and pose == "test"):
         return model.test_pose.pose
-    if isinstance(pose, Pose):
-        return pose
-    if isinstance(pose, dict):
-        return Pose(**pose) if ("theta" in pose or "motors_deg" in pose) else Pose(motors_deg=pose)
-    return Pose(theta=list(map(float, pose)))
+    try:
+        if isinstance(pose, Pose):
+            p = pose
+        elif isinstance(pose, dict):
+            p = Pose(**pose) if ("theta" in pose or "motors_deg" in pose) else Pose(motors_deg=pose)
+        elif isinstance(pose, str):
+            raise ModelError([("pose", f"must be 'test', joint angles or motor angles, got {pose!r}")])
+        else:
+            p = Pose(theta=list(pose))
+        model._check_pose(p, ["pose"])
+    except ValidationError as exc:
+        raise ModelError([(f"pose.{k}" if k else "pose", m) for k, m in _problems(exc)]) from None
+    except _LocatedError as exc:
+        raise ModelError([(".".join(map(str, exc.loc)), str(exc))]) from None
+    return p
 
 
 def _pose_motor_angles(model, pose: Pose, lk: Linkage) -> np.ndarray:

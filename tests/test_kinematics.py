@@ -112,3 +112,15 @@ def test_phase_table_equals_exact_solution(robot):
     tb2 = plan_motion(robot, t, omega=w, exact=False)
     assert np.abs(ex2.linkage.qd - tb2.linkage.qd).max() < 1e-11
     assert np.abs(ex2.linkage.qdd - tb2.linkage.qdd).max() < 1e-9
+
+
+def test_python_api_poses_are_validated(fe_robot):
+    from flexchaos.errors import ModelError
+    with pytest.raises(ModelError, match=r"pose.theta: needs 5 or 6 joint angles, got 2"):
+        fe_robot.modes([0.0, 1.0])
+    with pytest.raises(ModelError, match=r"pose"):
+        fe_robot.modes([0.0, float("nan"), 0.0, 0.0, 0.0])
+    with pytest.raises(ModelError, match=r"unknown \['nope'\]"):
+        fe_robot.modes({"nope": 3.0})
+    with pytest.raises(ModelError, match=r"pose"):
+        fe_robot.modes("upright")
