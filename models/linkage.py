@@ -292,7 +292,7 @@ class Linkage:
         if guess is None or np.ndim(guess) == 1:
             q0 = self.solve_position(values[0], drive, guess, t[0])
             Q = np.tile(q0, (N, 1))
-            if N > 1 and np.ptp(values) > 0.5:   # large driver motion: continuation from sample to sample
+            if N > 1 and np.ptp(values, axis=0).max() > 0.5:   # a driver moves far: continue sample to sample
                 for k in range(1, N):
                     pred = Q[k - 1] if k == 1 else 2 * Q[k - 1] - Q[k - 2]
                     Q[k] = self.solve_position(values[k], drive, pred, t[k])

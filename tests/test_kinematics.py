@@ -124,3 +124,19 @@ def test_python_api_poses_are_validated(fe_robot):
         fe_robot.modes({"nope": 3.0})
     with pytest.raises(ModelError, match=r"pose"):
         fe_robot.modes("upright")
+
+
+def test_small_driver_motion_uses_the_batched_solve(robot, monkeypatch):
+    """Drivers at different angles that each move little must not trigger the sample-by-sample
+    continuation (a whole-array range made every robot plan ~3x slower)."""
+    lk = Linkage(robot)
+    calls = []
+    original = lk.solve_position
+
+    def counting(*a, **k):
+        calls.append(1)
+        return original(*a, **k)
+
+    monkeypatch.setattr(lk, "solve_position", counting)
+    plan_motion(robot, np.arange(0, 4.0, 0.01), linkage=lk, exact=True)
+    assert len(calls) <= 4          # one start solve per linkage drive, not one per sample
