@@ -62,7 +62,15 @@ class _InlineExecutor:
 class _PoolExecutor:
     def __init__(self, jobs: int):
         import multiprocessing as mp
-        self._pool = ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn"))
+        # forkserver: workers fork from a server that has imported numpy, scipy and flexchaos once,
+        # instead of each spawned worker importing them again (about 1-2 s each on this machine)
+        methods = mp.get_all_start_methods()
+        if "forkserver" in methods:
+            ctx = mp.get_context("forkserver")
+            ctx.set_forkserver_preload(["numpy", "scipy.spatial", "flexchaos.analysis", "flexchaos.results"])
+        else:
+            ctx = mp.get_context("spawn")
+        self._pool = ProcessPoolExecutor(max_workers=jobs, mp_context=ctx)
 
     def submit(self, fn, *args):
         return self._pool.submit(fn, *args)

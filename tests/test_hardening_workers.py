@@ -78,6 +78,19 @@ def test_dask_worker_killed_mid_sweep_is_retried_and_equals_serial(tmp_path):
         assert json.loads(f.read_text())["status"] == "ok"
 
 
+def _pool_workers(me):
+    """Pool worker processes: spawned ones, or those forked from the fork server."""
+    out = []
+    for c in me.children(recursive=True):
+        cmd = " ".join(c.cmdline())
+        if "resource_tracker" in cmd:
+            continue
+        parent = c.parent()
+        if "spawn" in cmd or ("forkserver" in cmd and parent is not None and "forkserver" in " ".join(parent.cmdline())):
+            out.append(c)
+    return out
+
+
 def test_local_pool_process_killed_mid_sweep_is_retried_and_equals_serial(tmp_path, capfd):
     log = tmp_path / "log"
     log.mkdir()
@@ -87,8 +100,7 @@ def test_local_pool_process_killed_mid_sweep_is_retried_and_equals_serial(tmp_pa
     me = psutil.Process()
     th, box = _in_thread(lambda: run_sweep(demo_point, params, out, jobs=2, seed=12, progress=False))
     _wait_points(out, 2)
-    workers = [c for c in me.children(recursive=True) if "spawn" in " ".join(c.cmdline())
-               and "resource_tracker" not in " ".join(c.cmdline())]
+    workers = _pool_workers(me)
     assert workers, [c.cmdline() for c in me.children(recursive=True)]
     os.kill(workers[0].pid, signal.SIGKILL)
     th.join(180)
