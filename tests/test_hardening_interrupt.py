@@ -116,6 +116,12 @@ def _trial(tmp_path, reference, moment, marker, **kw):
     return len(before)
 
 
+def _sweep_folder(out, label):
+    """The report keys sweep folders by a digest of their parameters: '<label>-<digest>'."""
+    (name,) = [p.name for p in (out / "sweeps").glob(f"{label}-*")]
+    return name
+
+
 def test_report_killed_during_the_sweeps_resumes_to_the_uninterrupted_result(tmp_path, reference):
     n = _trial(tmp_path, reference, "during the exponent sweeps", "fe: exponents vs R ...", min_points=3)
     assert 3 <= n < N_POINTS
@@ -150,9 +156,10 @@ def test_truncated_files_from_an_older_crash_are_recomputed_not_read(tmp_path, r
     from flexchaos.validation.report import run_report
     out = tmp_path / "crashed"
     shutil.copytree(reference, out)
+    sd = {label: "sweeps/" + _sweep_folder(out, label) for label in ("fe_mle_R", "fe_mle_w", "fe_f1_R", "fe_bifurcation")}
     cut = {
-        "sweeps/fe_mle_R/point_00001.json": None,     # a point record cut short
-        "sweeps/fe_bifurcation/sweep.json": None,     # the manifest cut short
+        sd["fe_mle_R"] + "/point_00001.json": None,     # a point record cut short
+        sd["fe_bifurcation"] + "/sweep.json": None,     # the manifest cut short
         "fe_response.nc": None, "fe_modes.nc": None,  # results cut short
         "figures/fig5_f1.png": None,
     }
@@ -160,23 +167,23 @@ def test_truncated_files_from_an_older_crash_are_recomputed_not_read(tmp_path, r
         p = out / rel
         data = p.read_bytes()
         p.write_bytes(data[: len(data) // 2])
-    (out / "sweeps/fe_f1_R/.point_00000.json.x1.part").write_text('{"status": "ok", "res')   # a write in flight
-    stale = out / "sweeps/fe_mle_w/point_00000.json"           # a record for another seed
+    (out / (sd["fe_f1_R"] + "/.point_00000.json.x1.part")).write_text('{"status": "ok", "res')   # a write in flight
+    stale = out / (sd["fe_mle_w"] + "/point_00000.json")           # a record for another seed
     rec = json.loads(stale.read_text())
     rec["seed"] += 1
     rec["result"]["x"]["mle"] = 123.0
     stale.write_text(json.dumps(rec))
-    nores = out / "sweeps/fe_mle_w/point_00001.json"           # well-formed JSON but no result
+    nores = out / (sd["fe_mle_w"] + "/point_00001.json")           # well-formed JSON but no result
     rec = json.loads(nores.read_text())
     del rec["result"]
     nores.write_text(json.dumps(rec))
     before = _points(out)
     run_report("controllable_robot", backends=("fe",), preset="smoke", out=out)
-    (out / "sweeps/fe_f1_R/.point_00000.json.x1.part").unlink()   # left alone, never read as data
+    (out / (sd["fe_f1_R"] + "/.point_00000.json.x1.part")).unlink()   # left alone, never read as data
     after = _points(out)
     redone = sorted(str(p) for p in after if after[p] != before.get(p))
-    assert redone == ["sweeps/fe_mle_R/point_00001.json", "sweeps/fe_mle_w/point_00000.json",
-                      "sweeps/fe_mle_w/point_00001.json"]
+    assert redone == [sd["fe_mle_R"] + "/point_00001.json", sd["fe_mle_w"] + "/point_00000.json",
+                      sd["fe_mle_w"] + "/point_00001.json"]
     assert_same_outputs(reference, out)
 
 
@@ -225,7 +232,7 @@ def test_report_refuses_to_mix_results_of_another_model(tmp_path, reference):
     for p in list(out.glob("*.nc")) + [out / "summary.json"]:
         p.unlink()
     from flexchaos.validation.report import run_report
-    with pytest.raises(FlexchaosError, match=r"another model \(sweeps/fe_\w+/sweep.json: hash "):
+    with pytest.raises(FlexchaosError, match=r"another model \(sweeps/fe_\w+-[0-9a-f]{8}/sweep.json: hash "):
         run_report(str(model), backends=("fe",), preset="smoke", out=out)
 
 

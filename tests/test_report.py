@@ -104,3 +104,15 @@ def test_example_run_config_simulates(tmp_path, monkeypatch, capsys):
     (tmp_path / "ex.yaml").write_text(text)
     assert main(["run", str(tmp_path / "ex.yaml")]) == 0
     assert (tmp_path / "run_example.nc").is_file()
+
+
+def test_changed_preset_reruns_in_the_same_folder(report, monkeypatch):
+    """Sweep folders are keyed by their parameters: after an upgrade or a changed preset, a report
+    in an old output folder computes the new points instead of refusing the folder."""
+    from dataclasses import replace
+    from flexchaos.validation import report as rep
+    out, S = report
+    monkeypatch.setitem(rep.PRESETS, "smoke", replace(rep.PRESETS["smoke"], radii=(0.04, 0.05)))
+    S2 = run_report("controllable_robot", backends=("fe",), preset="smoke", out=out)
+    assert S2["backends"]["fe"]["sweeps"]["R"] == [0.04, 0.05]
+    assert len(list((out / "sweeps").glob("fe_mle_R-*"))) == 2

@@ -31,6 +31,7 @@ from . import tasks
 from .tolerances import check
 
 PAPER_MLE = {"x": 0.4036, "y": 0.1910, "rz": 0.1755, "combined": 0.3058}
+MIN_PERIODS = 8          # trajectory periods after the transient in the exponent-vs-ω sweep
 CHANNELS = ("x", "y", "rz")
 
 
@@ -247,26 +248,32 @@ def run_report(model="controllable_robot", backends=("fe", "exudyn", "mujoco"), 
     for name in sweep_names:
         P = PRESETS[preset].for_backend(name)
         sw[name] = {}
+
+        def sweep(label, func, params):
+            """One sweep, in a folder keyed by its parameters: a changed preset computes anew
+            beside the old points instead of being refused; the same one resumes."""
+            return run_sweep(func, params, out / "sweeps" / f"{name}_{label}-{_digest(params)}", jobs=jobs,
+                             scheduler=scheduler, progress=True)
+
         with _Timer(walls, f"{name}: f1 along the trajectory vs R"):
-            sw[name]["f1_R"] = run_sweep(tasks.f1_along_trajectory,
-                                         [{**base, "backend": name, "radius": float(R), "n_poses": P.n_poses}
-                                          for R in P.radii], out / "sweeps" / f"{name}_f1_R", jobs=jobs,
-                                         scheduler=scheduler, progress=True)
+            sw[name]["f1_R"] = sweep("f1_R", tasks.f1_along_trajectory,
+                                     [{**base, "backend": name, "radius": float(R), "n_poses": P.n_poses}
+                                      for R in P.radii])
         with _Timer(walls, f"{name}: exponents vs R"):
-            sw[name]["mle_R"] = run_sweep(tasks.chaos_indicators,
-                                          [{**base, "backend": name, "radius": float(R), "t_end": P.t_end,
-                                            "t_transient": P.t_transient} for R in P.radii],
-                                          out / "sweeps" / f"{name}_mle_R", jobs=jobs, scheduler=scheduler)
+            sw[name]["mle_R"] = sweep("mle_R", tasks.chaos_indicators,
+                                      [{**base, "backend": name, "radius": float(R), "t_end": P.t_end,
+                                        "t_transient": P.t_transient} for R in P.radii])
         with _Timer(walls, f"{name}: exponents vs ω"):
-            sw[name]["mle_w"] = run_sweep(tasks.chaos_indicators,
-                                          [{**base, "backend": name, "omega": float(w), "t_end": P.t_end,
-                                            "t_transient": P.t_transient} for w in P.omegas],
-                                          out / "sweeps" / f"{name}_mle_w", jobs=jobs, scheduler=scheduler)
+            # at least MIN_PERIODS trajectory periods after the transient, so that slow motions leave
+            # Rosenstein enough samples beyond its temporal exclusion (one mean period)
+            sw[name]["mle_w"] = sweep("mle_w", tasks.chaos_indicators,
+                                      [{**base, "backend": name, "omega": float(w),
+                                        "t_end": max(P.t_end, P.t_transient + MIN_PERIODS * 2 * np.pi / w),
+                                        "t_transient": P.t_transient} for w in P.omegas])
         with _Timer(walls, f"{name}: bifurcation over the excitation frequency"):
-            sw[name]["bif"] = run_sweep(tasks.bifurcation_point,
-                                        [{**base, "backend": name, "frequency_hz": float(f), "periods": P.bif_periods,
-                                          "dt": m.solver.dt} for f in P.bif_freqs],
-                                        out / "sweeps" / f"{name}_bifurcation", jobs=jobs, scheduler=scheduler)
+            sw[name]["bif"] = sweep("bifurcation", tasks.bifurcation_point,
+                                    [{**base, "backend": name, "frequency_hz": float(f), "periods": P.bif_periods,
+                                      "dt": m.solver.dt} for f in P.bif_freqs])
         S["backends"][name]["sweeps"] = _sweep_summary(sw[name], P)
     P = PRESETS[preset]
     figs.update(_fig_sweeps(sw, P, out))
@@ -329,6 +336,11 @@ def _write_kept(path: Path, data: bytes):
         write_bytes_atomic(path, data)
     except FlexchaosError as exc:
         raise FlexchaosError(f"{exc} (results written so far are kept in {path.parent})") from None
+
+
+def _digest(params) -> str:
+    import hashlib
+    return hashlib.sha256(json.dumps(jsonable(params), sort_keys=True).encode()).hexdigest()[:8]
 
 
 def _zero_one_step(x):
