@@ -87,6 +87,22 @@ class Built:
         return qd, qdd
 
 
+def new_spec(model, timestep: float, integrator: str, tolerance: float = 1e-12, iterations: int = 50):
+    """An empty MjSpec with the options every flexchaos model uses: the model's plane gravity,
+    the step and integrator, contacts off, no automatic raise of stiff solref time constants
+    (REFSAFE), and a tight constraint solver."""
+    spec = mujoco.MjSpec()
+    spec.modelname = model.name
+    g = model.gravity_plane()
+    spec.option.gravity = [g[0], g[1], 0.0]
+    spec.option.timestep = timestep
+    spec.option.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{integrator.upper()}")
+    spec.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT) | int(mujoco.mjtDisableBit.mjDSBL_REFSAFE)
+    spec.option.tolerance = tolerance
+    spec.option.iterations = iterations
+    return spec
+
+
 def member_stations(model: RobotModel, refine: int) -> dict[str, np.ndarray]:
     st: dict[str, set] = {}
     for m in model.members:
@@ -134,15 +150,7 @@ def build_chain(model: RobotModel, motion0, *, refine: int = 4, timestep: float 
 
     angle = {m: float(lm.member_angle(m)[0][0]) for m in members}
 
-    spec = mujoco.MjSpec()
-    spec.modelname = model.name
-    g = model.gravity_plane()
-    spec.option.gravity = [g[0], g[1], 0.0]
-    spec.option.timestep = timestep
-    spec.option.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{integrator.upper()}")
-    spec.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT) | int(mujoco.mjtDisableBit.mjDSBL_REFSAFE)
-    spec.option.tolerance = 1e-12
-    spec.option.iterations = 50
+    spec = new_spec(model, timestep, integrator)
     spec.compiler.autolimits = True
 
     frames: dict[str, tuple[np.ndarray, float]] = {"world": (np.zeros(2), 0.0)}

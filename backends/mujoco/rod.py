@@ -38,7 +38,7 @@ import numpy as np
 
 from ...errors import ModelError
 from ...models.schema import RobotModel, parse_point
-from .build import SHAFT_INERTIA, member_stations
+from .build import SHAFT_INERTIA, member_stations, new_spec
 
 GHOST = 0.01              # ghost edge length as a fraction of the adjacent edge
 POINT_INERTIA = 1e-9      # inertia of point bodies (slides only: never used, must be valid)
@@ -183,15 +183,7 @@ def build_rod(model: RobotModel, motion0, *, refine: int = 8, timestep: float = 
                 gparent[rb] = ra
             clamped.add(ka)
 
-    spec = mujoco.MjSpec()
-    spec.modelname = model.name
-    g = model.gravity_plane()
-    spec.option.gravity = [g[0], g[1], 0.0]
-    spec.option.timestep = timestep
-    spec.option.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{integrator.upper()}")
-    spec.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT) | int(mujoco.mjtDisableBit.mjDSBL_REFSAFE)
-    spec.option.tolerance = SOLVER_TOLERANCE
-    spec.option.iterations = SOLVER_ITERATIONS
+    spec = new_spec(model, timestep, integrator, SOLVER_TOLERANCE, SOLVER_ITERATIONS)
     spec.compiler.autolimits = True
 
     body_pos: dict[str, np.ndarray] = {"world": np.zeros(2)}
