@@ -266,7 +266,6 @@ def divergence_curve(x: np.ndarray, dim: int, delay: int, j: np.ndarray, jn: np.
     order = np.argsort(-life, kind="stable")
     j, jn, life = j[order], jn[order], life[order]
     n_valid = np.searchsorted(-life, -np.arange(max_steps + 1), side="right")
-    span = (dim - 1) * delay
     buf: dict[int, np.ndarray] = {}
 
     def sq(s, n):   # squared difference at offset s, summed over channels, first n pairs

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import KinematicsError, ModelError
+from .disjoint import DisjointSets
 from .schema import RobotModel, parse_point
 
 S = np.array([[0.0, -1.0], [1.0, 0.0]])
@@ -56,19 +57,11 @@ class Linkage:
     # ------------------------------------------------------------------ bodies
     def _build_bodies(self):
         names = [m.name for m in self.model.members]
-        parent = {n: n for n in names}
-
-        def find(n):
-            while parent[n] != n:
-                parent[n] = parent[parent[n]]
-                n = parent[n]
-            return n
-
-        rigid = [j for j in self.model.linkage.joints if j.type == "rigid"]
-        for j in rigid:
-            ra, rb = find(parse_point(j.a)[0]), find(parse_point(j.b)[0])
-            if ra != rb:
-                parent[rb] = ra
+        sets = DisjointSets(names)
+        find = sets.find
+        for j in self.model.linkage.joints:
+            if j.type == "rigid":
+                sets.union(parse_point(j.a)[0], parse_point(j.b)[0])
         roots = []
         for n in names:
             r = find(n)

@@ -1,7 +1,6 @@
 """Every figure function draws (Agg, object API) and returns a Figure that saves to PNG."""
 
 import numpy as np
-import pytest
 from matplotlib.figure import Figure
 
 from flexchaos.analysis import figures as F

@@ -37,6 +37,30 @@ def no_exudyn(monkeypatch):
                         lambda name, *a: None if name == "exudyn" else real(name, *a))
 
 
+def _full_disk(written, delegate=False):
+    """A file wrapper whose write stores ``written(data)`` and then fails with ENOSPC; with
+    ``delegate`` every other attribute is the wrapped file's."""
+    class Full:
+        def __init__(self, fh):
+            self.fh = fh
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *a):
+            self.fh.close()
+
+        def write(self, data):
+            self.fh.write(written(data))
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+        def __getattr__(self, k):
+            if not delegate:
+                raise AttributeError(k)
+            return getattr(self.fh, k)
+    return Full
+
+
 def test_engine_not_installed_names_the_extra(no_exudyn, tmp_path):
     with pytest.raises(BackendUnavailable, match=r"needs the exudyn engine, which is not installed: "
                                                  r"pip install 'flexchaos\[exudyn\]'"):
@@ -80,22 +104,7 @@ def test_a_failing_writer_keeps_the_earlier_file(tmp_path, monkeypatch):
     before = p.read_bytes()
     real_fdopen = os.fdopen
 
-    class Full:
-        def __init__(self, fh):
-            self.fh = fh
-
-        def __enter__(self):
-            return self
-
-        def __exit__(self, *a):
-            self.fh.close()
-
-        def write(self, data):
-            self.fh.write(data[: len(data) // 2])     # half of it, then the disk is full
-            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
-
-        def __getattr__(self, k):
-            return getattr(self.fh, k)
+    Full = _full_disk(lambda data: data[: len(data) // 2], delegate=True)   # half of it, then the disk is full
 
     monkeypatch.setattr(os, "fdopen", lambda fd, *a, **k: Full(real_fdopen(fd, *a, **k)))
     with pytest.raises(FlexchaosError, match=r"cannot write .*r\.nc: No space left on device"):
@@ -194,19 +203,7 @@ def test_calibrate_write_never_leaves_the_model_file_cut_short(tmp_path, monkeyp
     cal = Calibration(0.07, 6.84, 6.84, "fe", 3)
     real_fdopen = os.fdopen
 
-    class Full:
-        def __init__(self, fh):
-            self.fh = fh
-
-        def __enter__(self):
-            return self
-
-        def __exit__(self, *a):
-            self.fh.close()
-
-        def write(self, data):
-            self.fh.write(data[:100])
-            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+    Full = _full_disk(lambda data: data[:100])
 
     monkeypatch.setattr(os, "fdopen", lambda fd, *a, **k: Full(real_fdopen(fd, *a, **k)))
     with pytest.raises(FlexchaosError, match="No space left on device"):

@@ -1,6 +1,5 @@
 """The neutral model format: loading, validation messages, schema export."""
 
-import copy
 import json
 
 import pytest

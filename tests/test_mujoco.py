@@ -45,6 +45,20 @@ def peak_above(ds, var, f_min):
     return max(peaks, key=lambda p: p[1])[0]
 
 
+def _discrete_damping(m, h):
+    """Damping ratios and frequencies of the three lowest modes of one discrete step (no gravity)."""
+    m.opt.gravity[:] = 0
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    A = np.zeros((2 * m.nv, 2 * m.nv))
+    mujoco.mjd_transitionFD(m, d, 1e-7, True, A, None, None, None)
+    s = np.log(np.linalg.eigvals(A).astype(complex)) / h
+    w = np.abs(s)
+    keep = (s.imag > 0) & (-s.real < 0.3 * w)
+    order = np.argsort(w[keep])[:3]
+    return (-s.real / w)[keep][order], w[keep][order]
+
+
 # ---------------------------------------------------------------------------- cantilever
 def test_cantilever_against_euler_bernoulli(cantilever):
     f = create("mujoco", cantilever).modes(n=3).frequency_hz.values
@@ -91,17 +105,7 @@ def test_discrete_numerical_damping_is_compensated(mj_robot):
     pm = pose_motion(sim.model, None)
     h = 1e-4
     b = sim.build(pm, timestep=h, method="discrete", beta=sim.joint_beta("discrete", h))
-    m = b.model
-    m.opt.gravity[:] = 0
-    d = mujoco.MjData(m)
-    mujoco.mj_forward(m, d)
-    A = np.zeros((2 * m.nv, 2 * m.nv))
-    mujoco.mjd_transitionFD(m, d, 1e-7, True, A, None, None, None)
-    s = np.log(np.linalg.eigvals(A).astype(complex)) / h
-    w = np.abs(s)
-    keep = (s.imag > 0) & (-s.real < 0.3 * w)
-    order = np.argsort(w[keep])[:3]
-    zeta, w = (-s.real / w)[keep][order], w[keep][order]
+    zeta, w = _discrete_damping(b.model, h)
     assert np.allclose(zeta, sim.beta * w / 2, rtol=0.02), (zeta, sim.beta * w / 2)
 
 
@@ -226,17 +230,7 @@ def test_rod_numerical_damping_is_compensated(rod_robot):
     sim = rod_robot
     h = 1e-4
     b = sim.build(pose_motion(sim.model, None), timestep=h, method="discrete", beta=sim.joint_beta("discrete", h))
-    m = b.model
-    m.opt.gravity[:] = 0
-    d = mujoco.MjData(m)
-    mujoco.mj_forward(m, d)
-    A = np.zeros((2 * m.nv, 2 * m.nv))
-    mujoco.mjd_transitionFD(m, d, 1e-7, True, A, None, None, None)
-    s = np.log(np.linalg.eigvals(A).astype(complex)) / h
-    w = np.abs(s)
-    keep = (s.imag > 0) & (-s.real < 0.3 * w)
-    order = np.argsort(w[keep])[:3]
-    zeta, w = (-s.real / w)[keep][order], w[keep][order]
+    zeta, w = _discrete_damping(b.model, h)
     assert np.allclose(zeta, sim.beta * w / 2, rtol=0.03), (zeta, sim.beta * w / 2)
 
 

@@ -12,7 +12,6 @@ NetCDF files and ``figures/*.png``."""
 from __future__ import annotations
 
 import base64
-import functools
 import html
 import json
 import sys

@@ -36,7 +36,7 @@ def f1_along_trajectory(params, seed):
 
 def chaos_indicators(params, seed):
     """Rosenstein MLE on x, y, rz and combined after the transient, plus RMS and the dominant peak."""
-    from ..analysis import amplitude_spectrum, drop_transient, lyapunov_rosenstein
+    from ..analysis import lyapunov_rosenstein
     sim = simulator(params["backend"], params["model"], params["model_hash"])
     ds = sim.simulate(radius=params.get("radius"), omega=params.get("omega"), t_end=params["t_end"],
                       dt=params.get("dt"))

@@ -14,7 +14,6 @@ forces and fails within the first steps here; it is not offered.)"""
 from __future__ import annotations
 
 import math
-import sys
 
 import numpy as np
 import xarray as xr
@@ -27,7 +26,7 @@ from ...models.linkage import Linkage
 from ...models.motion import plan_motion, pose_motion
 from ...results import modes_dataset, response_dataset
 from ..base import RunSettings, Simulator
-from .build import beam_coordinate_index, build_system, member_stations, rigid_node_states
+from .build import build_system, member_stations, rigid_node_states
 
 _CFG = exu.ConfigurationType
 

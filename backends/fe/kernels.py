@@ -90,12 +90,11 @@ def add_geometric(gbar, eal, edofs, cphi, sphi, K, F, Kw, us, ke):
     if not cholesky(Kw):
         return False
     cho_solve(Kw, F, us)
+    u = np.empty(8)
     for e in range(gbar.shape[0]):
         c, s = cphi[e], sphi[e]
-        u = np.zeros(8)
         for i in range(8):
-            if edofs[e, i] >= 0:
-                u[i] = us[edofs[e, i]]
+            u[i] = us[edofs[e, i]] if edofs[e, i] >= 0 else 0.0
         N = eal[e] * ((c * u[4] + s * u[5]) - (c * u[0] + s * u[1]))
         _rotate(gbar[e], c, s, ke)
         for i in range(8):

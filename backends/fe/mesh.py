@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ...errors import SimulationError
+from ...models.disjoint import DisjointSets
 from ...models.linkage import Linkage
 from ...models.schema import RobotModel, parse_point
 from .element import element_matrices, geometric_matrix
@@ -112,19 +113,8 @@ def build_mesh(model: RobotModel, refine: int = 1, moment_free_ends: bool = True
         raise KeyError(ref)
 
     n_nodes = len(node_members)
-    parent = {}
-
-    def find(k):
-        parent.setdefault(k, k)
-        while parent[k] != k:
-            parent[k] = parent[parent[k]]
-            k = parent[k]
-        return k
-
-    def union(a, b):
-        ra, rb = find(a), find(b)
-        if ra != rb:
-            parent[rb] = ra
+    sets = DisjointSets()
+    find, union = sets.find, sets.union
 
     fixed, fixed_comp = set(), []    # whole coordinates; single translation components (sliders)
     clamped_ends = set()   # member nodes whose curvature is a coordinate (rigid joint / motor)

@@ -127,6 +127,16 @@ class FESimulator(Simulator):
         return (m.mbar, m.kbar, np.ascontiguousarray(m.element_dofs), m.elem_nodes, m.node_dofs,
                 m.lumped_nodes, m.lumped_mass, m.gbar, m.ea_l, self.geometric)
 
+    def run_kernel(self, settings, phi, phid, acc, cphi, sphi, nsub, k0, k1, U, V, A) -> int:
+        """The run's integrator from grid index k0 to k1 (rows k0 of U, V, A given); the kernel's
+        status (``kernels.OK`` or the step where the response blew up)."""
+        if settings.method == "newmark":
+            return kernels.newmark(*self._args(), cphi, sphi, acc, self.g[0], self.g[1], self.alpha, self.beta,
+                                   settings.dt, self.model.solver.newmark_beta, self.model.solver.newmark_gamma,
+                                   self.bound, k0, k1, U, V, A)
+        return kernels.rk4(*self._args(), phi, phid, acc, self.g[0], self.g[1], self.alpha, self.beta,
+                           settings.dt, nsub, self.bound, k0, k1, U, V, A)
+
     def _accel(self, phi, acc, U, V):
         M, K, F = kernels.assemble_pose(self.mesh, np.cos(phi), np.sin(phi), acc, self.g, self.geometric)
         return np.linalg.solve(M, F - self.alpha * M @ V - self.beta * K @ V - K @ U)
@@ -170,13 +180,8 @@ class FESimulator(Simulator):
         k0 = k_start
         while k0 < N - 1:
             k1 = min(N - 1, k0 + chunk)
-            if settings.method == "newmark":
-                status = kernels.newmark(*self._args(), cphi, sphi, acc, self.g[0], self.g[1], self.alpha, self.beta,
-                                         settings.dt, self.model.solver.newmark_beta, self.model.solver.newmark_gamma,
-                                         self.bound, k0, k1, U, V, A)
-            else:
-                status = kernels.rk4(*self._args(), phi, phid, acc, self.g[0], self.g[1], self.alpha, self.beta,
-                                     settings.dt, info["rk4_substeps"], self.bound, k0, k1, U, V, A)
+            status = self.run_kernel(settings, phi, phid, acc, cphi, sphi, info.get("rk4_substeps", 1),
+                                     k0, k1, U, V, A)
             if status != kernels.OK:
                 t_bad = status * settings.dt
                 raise DivergenceError(f"fe: the response blew up at t = {t_bad:.6g} s (an elastic coordinate "

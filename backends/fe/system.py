@@ -18,6 +18,8 @@ class FESystem:
         self.settings = settings
         self.motion, self.phi, self.phid, self.acc = sim.prepare(settings)
         self._cphi, self._sphi = np.ascontiguousarray(np.cos(self.phi)), np.ascontiguousarray(np.sin(self.phi))
+        # RK4 substeps from the start pose, once (as a run does), not again at every advance
+        self._nsub = sim.rk4_substeps(self.phi[0], self.acc[0], settings.dt)[0] if settings.method == "rk4" else 1
         n, N = sim.n_dof, self.phi.shape[0]
         self.U, self.V, self.A = np.zeros((N, n)), np.zeros((N, n)), np.zeros((N, n))
         U0, V0 = sim.initial_state(self.phi[0], self.acc[0])
@@ -69,15 +71,8 @@ class FESystem:
 
     def _integrate(self, k1):
         from . import kernels
-        s, sim = self.settings, self.sim
-        if s.method == "newmark":
-            cphi, sphi = self._cphi, self._sphi
-            status = kernels.newmark(*sim._args(), cphi, sphi, self.acc, sim.g[0], sim.g[1], sim.alpha, sim.beta,
-                                     s.dt, sim.model.solver.newmark_beta, sim.model.solver.newmark_gamma,
-                                     sim.bound, self.k, k1, self.U, self.V, self.A)
-        else:
-            nsub, _ = sim.rk4_substeps(self.phi[self.k], self.acc[self.k], s.dt)
-            status = kernels.rk4(*sim._args(), self.phi, self.phid, self.acc, sim.g[0], sim.g[1], sim.alpha, sim.beta,
-                                 s.dt, nsub, sim.bound, self.k, k1, self.U, self.V, self.A)
+        s = self.settings
+        status = self.sim.run_kernel(s, self.phi, self.phid, self.acc, self._cphi, self._sphi, self._nsub,
+                                     self.k, k1, self.U, self.V, self.A)
         if status != kernels.OK:
             raise SimulationError(f"fe: the response blew up at t = {status * s.dt:.6g} s")

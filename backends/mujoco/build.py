@@ -232,7 +232,7 @@ def build_chain(model: RobotModel, motion0, *, refine: int = 4, timestep: float 
         bodies[body].add_site(name=name, pos=[x, 0.0, 0.0])
         return name
 
-    motor_names, pos_act, vel_act, loops = [], [], [], []
+    motor_names, loops = [], []
     built = set()
     todo = list(model.linkage.joints)
     # grounded joints first, then rigid joints before pins (members joined rigidly are built together)

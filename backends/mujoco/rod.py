@@ -37,6 +37,7 @@ import mujoco
 import numpy as np
 
 from ...errors import ModelError
+from ...models.disjoint import DisjointSets
 from ...models.schema import RobotModel, parse_point
 from .build import SHAFT_INERTIA, member_stations, new_spec
 
@@ -127,19 +128,8 @@ def build_rod(model: RobotModel, motion0, *, refine: int = 8, timestep: float = 
     angle = {m: float(lm.member_angle(m)[0][0]) for m in members}
 
     # ------------------------------------------------------------ clusters of member points
-    parent: dict = {}
-
-    def find(x):
-        parent.setdefault(x, x)
-        while parent[x] != x:
-            parent[x] = parent[parent[x]]
-            x = parent[x]
-        return x
-
-    def union(a, b):
-        ra, rb = find(a), find(b)
-        if ra != rb:
-            parent[rb] = ra
+    points = DisjointSets()
+    find, union = points.find, points.union
 
     def key(ref):
         member, s = parse_point(ref)
@@ -154,33 +144,21 @@ def build_rod(model: RobotModel, motion0, *, refine: int = 8, timestep: float = 
             union(key(j.a), ("slider", j.name))
         else:
             raise ModelError([("linkage.joints", f"mujoco rod: joint type {j.type!r} of {j.name!r} is not supported")])
-    clusters: dict = {}
-    for x in list(parent):
-        clusters.setdefault(find(x), set()).add(x)
+    clusters = points.groups()
 
     # rigid groups inside a cluster: member points clamped together (rigid joints, motor clamps)
-    gparent: dict = {}
-
-    def gfind(x):
-        gparent.setdefault(x, x)
-        while gparent[x] != x:
-            gparent[x] = gparent[gparent[x]]
-            x = gparent[x]
-        return x
+    rigid_groups = DisjointSets()
+    gfind = rigid_groups.find
 
     clamped: set = set()        # member points that are clamped to a rigid body
     for j in joints:
         if j.type == "rigid":
             ka, kb = key(j.a), key(j.b)
-            ra, rb = gfind(ka), gfind(kb)
-            if ra != rb:
-                gparent[rb] = ra
+            rigid_groups.union(ka, kb)
             clamped |= {ka, kb}
         elif j.type == "motor":
             ka = key(j.a)
-            ra, rb = gfind(("shaft", j.name)), gfind(ka)
-            if ra != rb:
-                gparent[rb] = ra
+            rigid_groups.union(("shaft", j.name), ka)
             clamped.add(ka)
 
     spec = new_spec(model, timestep, integrator, SOLVER_TOLERANCE, SOLVER_ITERATIONS)

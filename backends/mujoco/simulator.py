@@ -184,7 +184,7 @@ class Run:
         self.reset()
 
     def reset(self):
-        d, b = self.d, self.built
+        d = self.d
         mujoco.mj_resetData(self.m, d)
         d.qvel[:] = self.rigid_qvel(0.0)      # rigid motion at t = 0, elastic coordinates at rest
         mujoco.mj_forward(self.m, d)

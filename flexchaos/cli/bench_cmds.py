@@ -6,7 +6,7 @@ import json
 
 
 def cmd_bench(args):
-    from ..validation.bench import CASES, format_table, run_bench
+    from ..validation.bench import format_table, run_bench
     cases = None if args.case is None else [args.case.replace("-", "_")]
     levels = None if args.levels is None else [int(i) for i in args.levels.split(",")]
     rows = run_bench(cases, args.backend, out=args.out, levels=levels)
