@@ -40,6 +40,7 @@ import numpy as np
 
 from ._util import AnalysisInputError, as_array, jsonable, time_step_of
 from .embedding import cao_dimension, delay_autocorr, delay_embed, delay_mutual_information, nearest_neighbours
+from .noise import noise_level, simple_noise_reduction
 from .spectrum import mean_period as _mean_period
 
 #: default fractions of the rise of y(i) (from y(0) to its plateau) that bound the fit window
@@ -56,6 +57,13 @@ MIN_FLOW_SAMPLES = 4.0
 #: when the mean period spans at least PREFILTER_MIN_SAMPLES samples
 PREFILTER_FRACTION = 5.0
 PREFILTER_MIN_SAMPLES = 15.0
+#: denoise: Schreiber's simple nonlinear noise reduction with eps = DENOISE_EPS noise levels, in
+#: windows of DENOISE_HALF_WIDTH samples either side, DENOISE_PASSES times; "auto" applies it
+#: (with the noise level estimated from the data) where the prefilter does not: a mean period
+#: below PREFILTER_MIN_SAMPLES samples (maps)
+DENOISE_EPS = 4.0
+DENOISE_HALF_WIDTH = 1
+DENOISE_PASSES = 2
 #: distance="transverse": the local flow direction is Y(i+q) - Y(i-q), q = mean period / this
 TANGENT_SAMPLES = 20.0
 
@@ -126,7 +134,7 @@ def lyapunov_rosenstein(series, dt: float | None = None, *, channels=None, delay
                         fit_fractions: tuple[float, float] = FIT_FRACTIONS, min_rise: float = MIN_RISE,
                         min_r2: float = MIN_R2, max_dim: int = 10, distance: str = "full",
                         tangent_half_width: int | None = None, prefilter: int | str | None = None,
-                        workers: int = 1) -> LyapunovResult:
+                        denoise: float | str | None = None, workers: int = 1) -> LyapunovResult:
     """Largest Lyapunov exponent by Rosenstein's method, with a divergence verdict.
 
     Parameters
@@ -155,6 +163,14 @@ def lyapunov_rosenstein(series, dt: float | None = None, *, channels=None, delay
         Width [samples, odd >= 3] of a centred order-2 Savitzky-Golay filter applied to every
         channel before embedding (the record loses width - 1 samples); ``"auto"``: mean period / 5
         on a sampled flow with a mean period of at least 15 samples, none otherwise. Off by
+        default.
+    denoise : float, "auto" or None
+        Schreiber's (1993) simple nonlinear noise reduction of every channel before embedding:
+        each sample becomes the mean middle sample of the 3-sample windows within
+        ``DENOISE_EPS`` (4) noise levels of its own (maximum norm), twice. A number is the noise
+        level as a fraction of the channel's standard deviation; ``"auto"`` estimates it from
+        the data (:func:`flexchaos.analysis.noise.noise_level`) and applies the reduction only
+        where ``prefilter="auto"`` does not (a mean period below 15 samples: maps). Off by
         default.
     workers : int
         Threads for the KD-tree queries (-1: all cores).
@@ -187,6 +203,13 @@ def lyapunov_rosenstein(series, dt: float | None = None, *, channels=None, delay
         n = x.shape[0]
         notes.append(f"prefiltered: Savitzky-Golay, order 2, {width} samples ({width * dt:g} s); "
                      f"the record is {width - 1} samples shorter")
+    levels = _denoise_levels(denoise, x, p_steps)
+    if levels is not None:
+        x = _denoised(x, levels)
+        notes.append("denoised: Schreiber's simple nonlinear noise reduction, noise level "
+                     + ", ".join(f"{v:.3g}" for v in levels) + " of the standard deviation"
+                     + (" (estimated)" if isinstance(denoise, str) else "")
+                     + f", eps = {DENOISE_EPS:g} noise levels, {DENOISE_PASSES} passes")
     theiler = int(math.ceil(p_steps))
     delay_acf = delay_mi = None
     if delay is None:
@@ -250,7 +273,8 @@ def lyapunov_rosenstein(series, dt: float | None = None, *, channels=None, delay
               "fit_range_given": None if fit_range is None else list(fit_range),
               "distance_floor": floor, "distance": "transverse" if q else "full",
               "tangent_half_width": q, "smoothing_steps": None,
-              "prefilter": prefilter, "prefilter_width": width}
+              "prefilter": prefilter, "prefilter_width": width, "denoise": denoise,
+              "noise_level": None if levels is None else [float(v) for v in levels]}
     common = dict(delay=delay, embedding_dimension=dim, mean_period=p_steps * dt,
                   mean_period_steps=p_steps, theiler_window=theiler, n_points=n, n_channels=n_ch,
                   dt=dt, max_steps=max_steps, n_references=n_full, times=times,
@@ -323,6 +347,34 @@ def _prefilter_width(prefilter, p_steps: float, n: int) -> int:
     if prefilter >= n // 4:
         raise AnalysisInputError(f"prefilter width {prefilter} is too wide for a series of {n} points")
     return int(prefilter)
+
+
+def _denoise_levels(denoise, x: np.ndarray, p_steps: float):
+    """The noise levels (fractions of each channel's standard deviation) that ``denoise`` asks
+    for, one per channel, or None (no noise reduction)."""
+    if denoise is None or denoise is False:
+        return None
+    cols = [x] if x.ndim == 1 else [x[:, c] for c in range(x.shape[1])]
+    if isinstance(denoise, str):
+        if denoise != "auto":
+            raise AnalysisInputError(f"denoise must be None, 'auto' or a noise level (a fraction of the "
+                                     f"standard deviation, 0 < level < 1), got {denoise!r}")
+        if not p_steps < PREFILTER_MIN_SAMPLES:
+            return None
+        return [noise_level(c) / c.std() for c in cols]
+    if isinstance(denoise, bool) or not isinstance(denoise, (int, float, np.integer, np.floating)) \
+            or not 0 < denoise < 1:
+        raise AnalysisInputError(f"denoise must be None, 'auto' or a noise level (a fraction of the "
+                                 f"standard deviation, 0 < level < 1), got {denoise!r}")
+    return [float(denoise)] * len(cols)
+
+
+def _denoised(x: np.ndarray, levels) -> np.ndarray:
+    """Every channel through Schreiber's simple noise reduction at its noise level."""
+    cols = [x] if x.ndim == 1 else [x[:, c] for c in range(x.shape[1])]
+    out = [simple_noise_reduction(c, DENOISE_EPS * lv * c.std(), k=DENOISE_HALF_WIDTH, passes=DENOISE_PASSES)
+           for c, lv in zip(cols, levels)]
+    return out[0] if x.ndim == 1 else np.stack(out, axis=1)
 
 
 def savgol_smooth(x: np.ndarray, width: int, order: int = 2) -> np.ndarray:

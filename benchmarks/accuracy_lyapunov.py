@@ -40,12 +40,17 @@ def _say(msg):
     print(msg, file=sys.stderr, flush=True)
 
 
-def references(t_scale: float = 1.0, batches: int = 8) -> dict:
+def references(t_scale: float = 1.0, batches: int = 8, only=None) -> dict:
     """Largest exponents from the equations (recomputed; printed beside the stored ones): the
-    mean of ``batches`` QR runs from points spread over the attractor, with its standard error."""
+    mean of ``batches`` QR runs from points spread over the attractor, with its standard error.
+    ``only``: the systems to compute (default all)."""
     ref = {"logistic": math.log(2.0)}
-    ref["henon"] = benettin_lle(ts.HenonMap(), renorm_interval=1, n_renorm=100_000, t_transient=100, seed=0).exponent
+    if only is None or "henon" in only:
+        ref["henon"] = benettin_lle(ts.HenonMap(), renorm_interval=1, n_renorm=100_000, t_transient=100,
+                                    seed=0).exponent
     for name, fl in ts.FLOWS.items():
+        if only is not None and name not in only:
+            continue
         t0 = time.perf_counter()
         t_total = (8000.0 if fl.kind == "Lorenz-type" else 20000.0) * t_scale
         # The batches are consecutive, non-overlapping stretches of one long trajectory (batch
@@ -81,16 +86,26 @@ def _estimate(x, dt, noise, rng, **kw):
     return r.mle, r.exponential_divergence
 
 
-def chaotic_rows(ref: dict, n_real: int, systems=None, components=(0,), noises=NOISE, **kw) -> list[dict]:
+MAPS = ("logistic", "henon")
+#: the noise options, each where its "auto" applies: Schreiber's noise reduction on the maps, the
+#: Savitzky-Golay prefilter on the flows
+NOISE_OPTIONS = {"map": {"denoise": "auto"}, "flow": {"prefilter": "auto"}}
+
+
+def chaotic_rows(ref: dict, n_real: int, systems=None, components=(0,), noises=NOISE, options=False,
+                 **kw) -> list[dict]:
+    """Rows of the table; ``options=True``: with the noise option that applies to the system
+    (``NOISE_OPTIONS``)."""
     rows = []
-    systems = systems or ["logistic", "henon", *ts.FLOWS]
+    systems = [*MAPS, *ts.FLOWS] if systems is None else systems
     for system in systems:
-        kind = "map" if system in ("logistic", "henon") else "flow"
+        kind = "map" if system in MAPS else "flow"
+        kw_s = {**kw, **NOISE_OPTIONS[kind]} if options else kw
         for comp in components:
             recs = [_series(system, s, comp) for s in range(n_real)]
             for noise in noises:
                 rng = np.random.default_rng(1000 + int(noise * 1000))
-                est = [_estimate(x, dt, noise, rng, **kw) for x, dt in recs]
+                est = [_estimate(x, dt, noise, rng, **kw_s) for x, dt in recs]
                 mle = np.array([e[0] for e in est])
                 rows.append({"system": system, "component": "xyzw"[comp], "noise": noise,
                              "kind": "noisy" if noise else kind, "ref": ref[system],
@@ -108,8 +123,11 @@ def regular_rows() -> list[dict]:
     cases = {**ts.regular_controls(n, dt), "logistic r = 3.55 (period 8, N = 2000)": ts.logistic_series(2000, r=3.55)}
     out = []
     for name, x in cases.items():
-        r = lyapunov_rosenstein(x, 1.0 if "logistic" in name else dt)
-        out.append({"system": name, "mle": r.mle, "rise": r.divergence_rise, "diverging": r.exponential_divergence})
+        step = 1.0 if "logistic" in name else dt
+        r = lyapunov_rosenstein(x, step)
+        o = lyapunov_rosenstein(x, step, prefilter="auto", denoise="auto")
+        out.append({"system": name, "mle": r.mle, "rise": r.divergence_rise, "diverging": r.exponential_divergence,
+                    "rise_options": o.divergence_rise, "diverging_options": o.exponential_divergence})
     return out
 
 
@@ -145,24 +163,26 @@ def format_tables(rows, held_out, regular, transverse=None, prefiltered=None) ->
             lines.append(f"| {_name(r)} | {r['mean']:.4f} ({r['mean'] / r['ref'] - 1:+.1%}) | "
                          f"{t['mean']:.4f} ({t['mean'] / t['ref'] - 1:+.1%}) |")
     if prefiltered:
-        noisy = [r for r in rows if r["kind"] == "noisy"]
-        lines += ["", "The noisy rows again with `prefilter=\"auto\"` (a Savitzky-Golay FIR filter over a fifth "
-                  "of the mean period before embedding; flows only, so the maps are unchanged):", "",
-                  "| system | noise | default (error) | prefiltered mean ± sd (error) | verdict divergent | inside |",
-                  "|---|---|---|---|---|---|"]
-        n_pf = 0
-        pf = {(p["system"], p["noise"]): p for p in prefiltered}
-        for r in noisy:
-            p = pf.get((r["system"], r["noise"]), r)       # a map: the filter does not apply
+        with_opt = {(p["system"], p["noise"]): p for p in prefiltered}
+        shown = [r for r in rows if (r["system"], r["noise"]) in with_opt]
+        lines += ["", "The same rows with the noise option that applies: `denoise=\"auto\"` on the maps (Schreiber's "
+                  "simple nonlinear noise reduction, the noise level estimated from the data) and "
+                  "`prefilter=\"auto\"` on the flows (a Savitzky-Golay FIR filter over a fifth of the mean period):", "",
+                  "| system | noise | option | default (error) | with the option: mean ± sd (error) | verdict divergent | inside |",
+                  "|---|---|---|---|---|---|---|"]
+        n_pf = n_def = 0
+        for r in shown:
+            p = with_opt[(r["system"], r["noise"])]
             err = p["mean"] / p["ref"] - 1
-            ok = abs(err) <= TARGET["noisy"] and p["diverging"] == p["n"]
+            tgt = TARGET[r["kind"]]
+            ok = abs(err) <= tgt and p["diverging"] == p["n"]
             n_pf += ok
-            cell = (f"{p['mean']:.4f} ± {p['sd']:.4f} ({err:+.1%})" if p is not r else "not applied (a map)")
-            lines.append(f"| {_name(r)} | {r['noise']:.0%} | {r['mean']:.4f} ({r['mean'] / r['ref'] - 1:+.1%}) | "
-                         f"{cell} | {p['diverging']}/{p['n']} | {'yes' if ok else '**no**'} |")
-        lines += ["", f"{n_pf} of {len(noisy)} noisy rows inside their target with the prefilter "
-                  f"({sum(abs(r['mean'] / r['ref'] - 1) <= TARGET['noisy'] and r['diverging'] == r['n'] for r in noisy)} "
-                  "without)."]
+            n_def += abs(r["mean"] / r["ref"] - 1) <= tgt and r["diverging"] == r["n"]
+            opt = "denoise" if r["system"] in MAPS else "prefilter"
+            lines.append(f"| {_name(r)} | {r['noise']:.0%} | {opt} | {r['mean']:.4f} ({r['mean'] / r['ref'] - 1:+.1%}) | "
+                         f"{p['mean']:.4f} ± {p['sd']:.4f} ({err:+.1%}) | {p['diverging']}/{p['n']} | "
+                         f"{'yes' if ok else '**no**'} |")
+        lines += ["", f"{n_pf} of {len(shown)} rows inside their target with the option ({n_def} without)."]
     if held_out:
         lines += ["", "Held-out rows (no target; how far the recipe carries):", "",
                   "| system | observed | noise | reference | mean ± sd (n) | error | verdict divergent |",
@@ -171,12 +191,16 @@ def format_tables(rows, held_out, regular, transverse=None, prefiltered=None) ->
             lines.append(f"| {_name(r)} | {r['component']} | {r['noise']:.0%} | {r['ref']:.4f} | "
                          f"{r['mean']:.4f} ± {r['sd']:.4f} ({r['n']}) | {r['mean'] / r['ref'] - 1:+.1%} | "
                          f"{r['diverging']}/{r['n']} |")
-    lines += ["", "Regular controls (N = 5000, dt = 0.01): the verdict must be false.", "",
-              "| signal | slope [1/s] | rise [e-folds] | verdict divergent |", "|---|---|---|---|"]
+    lines += ["", "Regular controls (N = 5000, dt = 0.01): the verdict must be false, also with "
+              "`prefilter=\"auto\", denoise=\"auto\"`.", "",
+              "| signal | slope [1/s] | rise [e-folds] | verdict divergent | with the noise options: rise, verdict |",
+              "|---|---|---|---|---|"]
     for r in regular:
         mle = "—" if not np.isfinite(r["mle"]) else f"{r['mle']:.3f}"
         rise = "—" if not np.isfinite(r["rise"]) else f"{r['rise']:.2f}"
-        lines.append(f"| {r['system']} | {mle} | {rise} | {'**yes**' if r['diverging'] else 'no'} |")
+        ro = "—" if not np.isfinite(r["rise_options"]) else f"{r['rise_options']:.2f}"
+        lines.append(f"| {r['system']} | {mle} | {rise} | {'**yes**' if r['diverging'] else 'no'} | "
+                     f"{ro}, {'**yes**' if r['diverging_options'] else 'no'} |")
     return "\n".join(lines)
 
 
@@ -196,15 +220,28 @@ def main(argv=None):
     ap.add_argument("--realisations", type=int, default=5)
     ap.add_argument("--write-docs", action="store_true")
     ap.add_argument("--fast", action="store_true", help="shorter references and 3 realisations (a look, not the docs)")
+    ap.add_argument("--systems", help="comma-separated systems (logistic, henon, " + ", ".join(ts.FLOWS)
+                    + "): only their rows, for exploring (not with --write-docs)")
     args = ap.parse_args(argv)
     n_real = 3 if args.fast else args.realisations
+    systems = None
+    if args.systems:
+        systems = args.systems.split(",")
+        bad = [s for s in systems if s not in (*MAPS, *ts.FLOWS)]
+        if bad or args.write_docs:
+            raise SystemExit(f"--systems: unknown {bad}" if bad else "--systems gives part of the table; "
+                             "--write-docs needs all of it")
     t0 = time.perf_counter()
-    ref = references(0.3 if args.fast else 1.0)
-    rows = chaotic_rows(ref, n_real)
-    transverse = chaotic_rows(ref, n_real, systems=list(ts.FLOWS), noises=(0.0,), distance="transverse")
-    prefiltered = chaotic_rows(ref, n_real, systems=list(ts.FLOWS), noises=NOISE[1:], prefilter="auto")
-    held = chaotic_rows(ref, n_real, systems=["rossler", "rossler_classic", "lorenz"], components=(1, 2), noises=(0.0,))
-    table = format_tables(rows, held, regular_rows(), transverse, prefiltered)
+    ref = references(0.3 if args.fast else 1.0, only=systems)
+    flows = [s for s in (systems or ts.FLOWS) if s in ts.FLOWS]
+    rows = chaotic_rows(ref, n_real, systems=systems)
+    transverse = chaotic_rows(ref, n_real, systems=flows, noises=(0.0,), distance="transverse")
+    with_options = (chaotic_rows(ref, n_real, systems=[s for s in MAPS if s in (systems or MAPS)], options=True)
+                    + chaotic_rows(ref, n_real, systems=flows, noises=NOISE[1:], options=True))
+    held = chaotic_rows(ref, n_real, systems=[s for s in ("rossler", "rossler_classic", "lorenz")
+                                              if s in (systems or ts.FLOWS)], components=(1, 2), noises=(0.0,)) \
+        if (systems is None or flows) else []
+    table = format_tables(rows, held, regular_rows(), transverse, with_options)
     header = (f"Generated by `python benchmarks/accuracy_lyapunov.py --write-docs` "
               f"({n_real} records per row, {time.perf_counter() - t0:.0f} s).")
     print(header)

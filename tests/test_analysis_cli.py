@@ -94,6 +94,8 @@ def test_zero_one_once_per_forcing_period(tmp_path, capsys):
     (["lyapunov", "{d}/short.npy", "--dt", "1", "--delay", "1", "--dim", "2"], "needs at least"),
     (["lyapunov", "{d}/henon.npy", "--dt", "1", "--prefilter", "4"], "prefilter must be None, 'auto' or an odd width"),
     (["lyapunov", "{d}/henon.npy", "--dt", "1", "--prefilter", "wide"], "--prefilter must be 'auto' or an odd integer"),
+    (["lyapunov", "{d}/henon.npy", "--dt", "1", "--denoise", "1.5"], "--denoise must be 'auto' or a noise level"),
+    (["lyapunov", "{d}/henon.npy", "--dt", "1", "--denoise", "strong"], "--denoise must be 'auto' or a noise level"),
     (["zero-one", "{d}/short.npy"], "needs at least 100"),
     (["zero-one", "{d}/henon.csv", "--column", "nope"], "available: time, x, x2"),
 ])
@@ -129,3 +131,10 @@ def test_analysis_commands_import_no_engine(files, command):
     heavy = {"mujoco", "exudyn", "pinocchio", "numba", "xarray", "matplotlib", "pydantic", "scipy.signal",
              "scipy.interpolate", "pandas", "flexchaos.backends", "flexchaos.models"}
     assert not heavy & mods, sorted(heavy & mods)
+
+
+def test_lyapunov_denoise_option(files, capsys):
+    assert main(["lyapunov", f"{files}/henon.npy", "--dt", "1", "--denoise", "0.05", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["parameters"]["denoise"] == 0.05 and out["parameters"]["noise_level"] == [0.05]
+    assert any("Schreiber" in n for n in out["notes"])

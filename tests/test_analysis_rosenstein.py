@@ -241,3 +241,68 @@ def test_prefilter_is_off_on_maps_and_bad_values_are_refused():
     for bad in (4, 1, "yes", 2.5, True, 400):
         with pytest.raises(AnalysisInputError, match="prefilter"):
             lyapunov_rosenstein(ts.henon_series(500), 1.0, prefilter=bad)
+
+
+def _noisy_map_records(name, level):
+    """The accuracy benchmark's five records of a map (pure-Python iterations, the same bytes on
+    every machine) with Gaussian observational noise from a fixed generator."""
+    rng = np.random.default_rng(1000 + int(level * 1000))
+    out = []
+    for s in range(5):
+        x = ts.logistic_series(500, x0=0.1013 + 0.0371 * s) if name == "logistic" else \
+            ts.henon_series(500, x0=(0.1 + 0.02 * s, 0.1))
+        out.append((x, x + level * x.std() * rng.standard_normal(x.size)))
+    return out
+
+
+@pytest.mark.parametrize("name, reference", [("logistic", math.log(2)), ("henon", ts.HENON_LLE)])
+def test_noise_level_estimate_of_the_maps(name, reference):
+    """The noise level read off the local linear interpolation error: 0.0 / 0.97 / 4.8 % of the
+    standard deviation on the logistic map, 0.01 / 1.0 / 4.9 % on Hénon's, for 0 / 1 / 5 % noise
+    (means of the five records; one record scatters by about 5 % of the level)."""
+    from flexchaos.analysis.noise import noise_level
+    for level in (0.01, 0.05):
+        est = [noise_level(xn) / (level * x.std()) for x, xn in _noisy_map_records(name, level)]
+        assert abs(np.mean(est) - 1) < 0.15, (level, est)
+    for x, _ in _noisy_map_records(name, 0.0):
+        assert noise_level(x) < 0.002 * x.std()
+
+
+@pytest.mark.parametrize("name, reference", [("logistic", math.log(2)), ("henon", ts.HENON_LLE)])
+def test_denoise_brings_5_percent_noise_on_the_maps_inside_25_percent(name, reference):
+    """5 % noise on the benchmark's five records of each map: the mean is 36 % (logistic) and
+    31 % (Hénon) low without noise reduction, 14 % low and 2 % high with ``denoise="auto"``.
+    One record scatters by 22 % (logistic) and 11 % (Hénon) with it, so the mean of five by about
+    10 % and 5 %: the logistic margin is about one standard deviation of the mean, which is why
+    these are fixed data. On the clean records the estimate moves by less than 1 %."""
+    recs = _noisy_map_records(name, 0.05)
+    raw = [lyapunov_rosenstein(xn, 1.0).mle for _, xn in recs]
+    den = [lyapunov_rosenstein(xn, 1.0, denoise="auto") for _, xn in recs]
+    assert all(r.exponential_divergence for r in den)
+    assert all(0.03 < r.parameters["noise_level"][0] < 0.07 for r in den)
+    err_raw, err_den = np.mean(raw) / reference - 1, np.mean([r.mle for r in den]) / reference - 1
+    assert abs(err_den) < 0.25
+    assert abs(err_den) < abs(err_raw) - 0.10
+    for x, _ in recs:
+        a, b = lyapunov_rosenstein(x, 1.0).mle, lyapunov_rosenstein(x, 1.0, denoise="auto").mle
+        assert abs(b / a - 1) < 0.01
+
+
+def test_denoise_keeps_the_period_8_map_regular_and_is_off_on_flows():
+    r = lyapunov_rosenstein(ts.logistic_series(2000, r=3.55), 1.0, denoise="auto")
+    assert r.exponential_divergence is False
+    assert r.parameters["noise_level"][0] < 1e-6
+    flow = lyapunov_rosenstein(REGULAR["periodic + 2 % noise"], DT, denoise="auto")
+    assert flow.parameters["noise_level"] is None and flow.exponential_divergence is False
+
+
+def test_simple_noise_reduction_keeps_a_line_and_bad_denoise_values_are_refused():
+    from flexchaos.analysis._util import AnalysisInputError
+    from flexchaos.analysis.noise import simple_noise_reduction
+    line = np.linspace(0.0, 1.0, 200)          # spacing 0.005: 10 samples either side within eps
+    out = simple_noise_reduction(line, 0.05)
+    np.testing.assert_allclose(out[11:-11], line[11:-11], atol=1e-12)    # symmetric neighbourhoods
+    assert out[1] > line[1]                                              # one-sided at the ends
+    for bad in (0, 1.0, -0.1, "yes", True, [0.1]):
+        with pytest.raises(AnalysisInputError, match="denoise"):
+            lyapunov_rosenstein(ts.henon_series(500), 1.0, denoise=bad)

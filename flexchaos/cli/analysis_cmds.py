@@ -21,6 +21,11 @@ def register(subparsers) -> None:
     p.add_argument("--prefilter", default=None,
                    help="against observational noise: 'auto' (a Savitzky-Golay filter over a fifth of "
                         "the mean period, flows only) or an odd width [samples]; default off")
+    p.add_argument("--denoise", default=None,
+                   help="against observational noise: 'auto' (Schreiber's simple nonlinear noise reduction "
+                        "with the noise level estimated from the data; maps, i.e. a mean period below 15 "
+                        "samples) or the noise level as a fraction of the standard deviation (0 < level < 1); "
+                        "default off")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_lyapunov)
 
@@ -54,10 +59,19 @@ def _lyapunov(args) -> int:
             pre = int(pre)
         except ValueError:
             raise InputError(f"--prefilter must be 'auto' or an odd integer width >= 3, got {pre!r}") from None
+    den = args.denoise
+    if den is not None and den != "auto":
+        try:
+            den = float(den)
+        except ValueError:
+            den = None
+        if den is None or not 0 < den < 1:
+            raise InputError(f"--denoise must be 'auto' or a noise level between 0 and 1 (a fraction of the "
+                             f"standard deviation), got {args.denoise!r}")
     x, name, _ = read_series(args.series, args.column)
     try:
         res = lyapunov_rosenstein(x, args.dt, delay=args.delay, dim=args.dim, max_steps=args.max_steps,
-                                  prefilter=pre)
+                                  prefilter=pre, denoise=den)
     except InputError as exc:
         raise InputError(f"{args.series}: column {name!r}: {exc}") from None
     if args.json:
