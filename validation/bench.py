@@ -69,8 +69,9 @@ SLIDER_CRANK_REFERENCE = ("exudyn", {"refine": 8}, 400)   # converged nonlinear 
 # step). The clearance case has one level, the chaos indicators' record lengths
 # (validation/clearance_chaos.Settings); fe at 6000 steps per revolution (2e-6 s: its first
 # impact within 6e-5 of the exact equations, docs/clearance.md) and once (geometric stiffness
-# means nothing for rigid links).
-CASE_LEVELS = {"clearance_slider_crank": {"fe": [({}, 6000)], "exudyn": [({}, None)], "mujoco": [({}, None)]}}
+# means nothing for rigid links); mujoco at 200 output steps per revolution (its internal step is
+# the contact step, 1e-6 s: 60 per output step; the records are sampled at 200 per revolution).
+CASE_LEVELS = {"clearance_slider_crank": {"fe": [({}, 6000)], "exudyn": [({}, None)], "mujoco": [({}, 200)]}}
 
 
 def log(msg):
@@ -235,6 +236,9 @@ def slider_crank_reference():
 
 
 CLEARANCE_QUANTITIES = ("mle_benettin", "zero_one_K", "mle_rosenstein")
+#: the long record's statistics (clearance_chaos.long_statistics) recorded as quantities beside them
+CLEARANCE_STATISTICS = ("impacts_per_rev", "contact_share", "mean_force", "impact_velocity_p10", "impact_velocity_p50",
+                        "impact_velocity_p90", "peak_force_p50", "peak_force_p90", "peak_force_max", "poincare_cells")
 
 
 def _clearance_values(source_for, settings=None) -> tuple[dict, dict]:
@@ -244,9 +248,11 @@ def _clearance_values(source_for, settings=None) -> tuple[dict, dict]:
     values, notes = {}, {}
     for suffix, cfg in (("", cc.CHAOTIC), ("_periodic", cc.PERIODIC)):
         res = cc.indicators(source_for(cfg), settings)
-        for q in CLEARANCE_QUANTITIES:
-            v = res[q]
+        for q in CLEARANCE_QUANTITIES + CLEARANCE_STATISTICS:
+            v = res[q] if q in CLEARANCE_QUANTITIES else res["statistics"][q]
             values[q + suffix] = None if v is None or not math.isfinite(v) else float(v)
+        notes["statistics" + suffix] = res["statistics"]        # with the Poincaré histogram (docs script)
+        notes["wall_s" + suffix] = res["wall_s"]
         notes["zero_one_K" + suffix] = f"{res['zero_one_verdict']} ({res['zero_one_points']} once-per-revolution samples)"
         notes["mle_rosenstein" + suffix] = (f"divergence {res['rosenstein_divergence']}"
                                             + (f": {'; '.join(res['rosenstein_notes'])}" if res["rosenstein_notes"] else ""))

@@ -80,6 +80,7 @@ class ReferenceSource:
 
     def __init__(self, config: dict, *, rtol: float = 1e-9, h_max: float | None = None, **changes):
         self.mech = _mechanism(config, **changes)
+        self.radial = self.mech.law.radial
         self.ref = Reference(self.mech, rtol=rtol, h_max=h_max)
         self.period = self.mech.period
         self._start = None
@@ -96,6 +97,18 @@ class ReferenceSource:
         T = self.period
         run = self.ref.run(n_transient * T + n_rev * T, T / per_rev, y0=y0, t0=n_transient * T, vminus0=vm)
         return run.t, run.e
+
+    def sampled(self, n_transient: int, n_rev: int, per_rev: int) -> dict:
+        """The contact variables ``per_rev`` times per revolution over ``n_rev`` revolutions after
+        ``n_transient`` and the impacts, in the layout of the backends' ``sample`` (impact rows as
+        :data:`flexchaos.results.IMPACT_VARS`; the reference does not keep the peak penetration)."""
+        _, y0, vm = self._after_transient(n_transient)
+        T = self.period
+        run = self.ref.run(n_transient * T + n_rev * T, T / per_rev, y0=y0, t0=n_transient * T, vminus0=vm)
+        i = run.impacts
+        imp = np.column_stack([np.zeros(len(i)), i[:, 0], i[:, 1], i[:, 4], i[:, 2], np.full(len(i), np.nan)])
+        return {"t": run.t, "ex": run.e[:, :1], "ey": run.e[:, 1:], "delta": run.delta[:, None], "fn": run.fn[:, None],
+                "impacts": imp}
 
     def system(self, n_transient: int, n_rev: int = 0):
         """A dynamical system at the end of the transient (``n_rev``: revolutions it will run)."""
@@ -122,6 +135,7 @@ class BackendSource:
             joints.append(j)
         self.model = base.with_updates(linkage={"joints": joints})
         self.name = backend
+        self.radial = float(next(j["clearance"]["radial"] for j in joints if j.get("clearance")))
         self.sim = create(backend, self.model, **(options or {}))
         self.period = 2 * math.pi / self.model.trajectory.omega
         dt = self.model.solver.dt if dt is None else float(dt)
@@ -131,33 +145,66 @@ class BackendSource:
         # revolution) and renormalisation falls on the grid
         self.steps = 200 * max(1, math.ceil(self.period / dt / 200 - 1e-9))
         self.dt = self.period / self.steps
+        self._ds = None                 # (system, last grid index it can reach)
+        self._transient = None          # (revolutions, state after them)
+        self._sampled = (None, None)    # (its arguments, the last sampled run)
 
-    def _run(self, t_end):
-        return self.sim.simulate(t_end=t_end, dt=self.dt)
+    def _system(self, n_transient: int, n_rev: int):
+        """A dynamical system at the end of the transient, prepared for ``n_rev`` more revolutions
+        (one system for Benettin and the records; the transient is run once)."""
+        need = (n_transient + n_rev + 1) * self.steps
+        if self._ds is None or self._ds[1] < need:
+            self._ds = (self.sim.dynamical_system(t_end=need * self.dt, dt=self.dt), need)
+        ds = self._ds[0]
+        if self._transient is None or self._transient[0] != n_transient:
+            ds.advance(n_transient * self.steps * self.dt)
+            self._transient = (n_transient, ds.get_state())
+        else:
+            ds.set_state(self._transient[1])
+        return ds
+
+    def sampled(self, n_transient: int, n_rev: int, per_rev: int) -> dict:
+        """One uninterrupted run of ``n_rev`` revolutions after ``n_transient``, the contact
+        variables sampled ``per_rev`` times per revolution (the system's ``sample``: a strided
+        response; ``simulate`` would keep every step of 1000+ revolutions)."""
+        key = (n_transient, n_rev, per_rev)
+        if self._sampled[0] != key:
+            ds = self._system(n_transient, n_rev)
+            self._sampled = (key, ds.sample(n_rev * self.steps * self.dt, self.steps // per_rev))
+        return self._sampled[1]
 
     def record(self, n_transient: int, n_rev: int, per_rev: int):
-        T = self.period
-        ds = self._run((n_transient + n_rev) * T)
-        t = ds.time.values
-        every = self.steps // per_rev
-        k0 = n_transient * self.steps
-        sel = slice(k0 + every, None, every)
-        e = np.stack([ds.contact_ex.values[:, 0], ds.contact_ey.values[:, 0]], axis=1)
-        return t[sel], e[sel]
+        rec = self.sampled(n_transient, n_rev, per_rev)
+        return rec["t"], np.stack([rec["ex"][:, 0], rec["ey"][:, 0]], axis=1)
+
+    def records(self, settings: "Settings") -> dict:
+        """:func:`records` from one sampled run of the longest record at the finest rate (the
+        strobe, the journal path and the surrogate series are its sub-samples, the same samples
+        :func:`records` takes from separate runs of the same trajectory)."""
+        s = settings
+        n_sur = math.ceil(s.surrogate_points / s.surrogate_per_rev)
+        n_rev = max(s.strobe, s.dense, n_sur)
+        fine = s.dense_per_rev
+        if fine % s.surrogate_per_rev:
+            raise FlexchaosError(f"clearance_chaos: dense_per_rev {fine} must be a multiple of surrogate_per_rev "
+                                 f"{s.surrogate_per_rev}")
+        _, e = self.record(s.transient, n_rev, fine)
+        return {"strobe": e[fine - 1::fine][: s.strobe, 0], "dense": e[: s.dense * fine],
+                "surrogate": e[fine // s.surrogate_per_rev - 1::fine // s.surrogate_per_rev][: s.surrogate_points, 0],
+                "dense_dt": self.period / fine}
 
     def system(self, n_transient: int, n_rev: int = 0):
         """The backend's dynamical system after ``n_transient`` revolutions, prepared for
         ``n_rev`` more."""
-        T = self.period
-        ds = self.sim.dynamical_system(t_end=(n_transient + n_rev + 1) * T, dt=self.dt)
-        ds.advance(n_transient * self.steps * self.dt)
-        return ds
+        return self._system(n_transient, n_rev)
 
 
 def records(source, settings: Settings = Settings()) -> dict:
     """The three records the series indicators read: e_x once per revolution (``strobe``), the
     journal's path (e_x, e_y) densely (``dense``, step ``dense_dt``) and e_x for the surrogates
     (``surrogate``)."""
+    if hasattr(source, "records"):
+        return source.records(settings)
     s, T = settings, source.period
     out = {"strobe": source.record(s.transient, s.strobe, 1)[1][:, 0]}
     out["dense"] = source.record(s.transient, s.dense, s.dense_per_rev)[1]
@@ -202,9 +249,63 @@ def indicators(source, settings: Settings = Settings()) -> dict:
     out["mle_benettin"], out["mle_benettin_stderr"] = b.exponent, b.stderr
     out["benettin_chaotic"] = bool(b.exponent > 3 * b.stderr and b.exponent * T > 0.05)
     out.update(series_indicators(records(source, s), s))
+    n_long = max(s.strobe, s.dense, math.ceil(s.surrogate_points / s.surrogate_per_rev))
+    out["statistics"] = long_statistics(source.sampled(s.transient, n_long, s.dense_per_rev), source.radial, T,
+                                        s.dense_per_rev)
     out["chaotic"] = {"benettin": out["benettin_chaotic"], "zero_one": out["zero_one_verdict"] == "chaotic",
                       "rosenstein": out["rosenstein_divergence"], "surrogate": out["surrogate_rejected"]}
     out["wall_s"] = time.perf_counter() - t0
+    return out
+
+
+#: quantile levels of the impacts' approach velocities and peak forces in :func:`long_statistics`
+QUANTILES = (10, 50, 90)
+#: the Poincaré map's grid: square cells of POINCARE_CELL x c over the clearance disc and the
+#: penetration beyond it (|e| up to 1.2 c: the largest penetration is 14 % of c at c = 0.5 mm)
+POINCARE_CELL = 0.2
+POINCARE_EXTENT = 1.2
+
+
+def poincare_histogram(ex, ey, c: float) -> np.ndarray:
+    """Counts of the once-per-revolution journal offsets (e_x, e_y)/c on the POINCARE_CELL grid
+    over [−POINCARE_EXTENT, POINCARE_EXTENT]² (points beyond it in the outer cells)."""
+    n = int(round(2 * POINCARE_EXTENT / POINCARE_CELL))
+    edges = np.linspace(-POINCARE_EXTENT, POINCARE_EXTENT, n + 1)
+    x, y = (np.clip(np.asarray(v, float) / c, -POINCARE_EXTENT, POINCARE_EXTENT) for v in (ex, ey))
+    return np.histogram2d(x, y, bins=[edges, edges])[0]
+
+
+def total_variation(h1, h2) -> float:
+    """½ Σ |p − q| of two histograms normalised to 1: 0 the same occupation, 1 disjoint."""
+    p, q = np.asarray(h1, float).ravel(), np.asarray(h2, float).ravel()
+    return float(0.5 * np.abs(p / p.sum() - q / q.sum()).sum())
+
+
+def long_statistics(rec: dict, c: float, period: float, per_rev: int) -> dict:
+    """The cross-backend statistics of one long record (:meth:`BackendSource.sampled` or
+    :meth:`ReferenceSource.sampled`, contact variables ``per_rev`` times per revolution): impacts
+    per revolution, the share of samples in contact, the mean normal force over the samples, the
+    impacts' approach velocities and peak forces (QUANTILES and the largest), and the Poincaré
+    map's occupation (the once-per-revolution (e_x, e_y) at top dead centre on the POINCARE_CELL
+    grid: occupied cells and the histogram; ``poincare_halves_tv``: the total variation between
+    the record's two halves, the sampling scatter a comparison of two records meets)."""
+    n_rev = len(rec["t"]) / per_rev
+    imp = np.asarray(rec["impacts"], float).reshape(-1, 6)
+    v, peak = imp[:, 2], imp[:, 3]
+    ex, ey = rec["ex"][per_rev - 1::per_rev, 0], rec["ey"][per_rev - 1::per_rev, 0]
+    hist = poincare_histogram(ex, ey, c)
+    half = len(ex) // 2
+    out = {"revolutions": n_rev, "impacts_per_rev": len(imp) / n_rev,
+           "contact_share": float(np.mean(rec["delta"][:, 0] > 0)), "mean_force": float(np.mean(rec["fn"][:, 0])),
+           "max_force_sampled": float(np.max(rec["fn"][:, 0]))}
+    for name, x in (("impact_velocity", v), ("peak_force", peak)):
+        for q in QUANTILES:
+            out[f"{name}_p{q}"] = float(np.percentile(x, q)) if x.size else None
+        out[f"{name}_max"] = float(x.max()) if x.size else None
+    out["poincare_cells"] = int((hist > 0).sum())
+    out["poincare_histogram"] = hist.astype(int).tolist()
+    out["poincare_halves_tv"] = total_variation(poincare_histogram(ex[:half], ey[:half], c),
+                                                poincare_histogram(ex[half:], ey[half:], c)) if half else None
     return out
 
 

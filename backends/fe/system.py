@@ -201,26 +201,70 @@ class ClearanceSystem(FESystem):
         return station_positions(SimpleNamespace(sim=self.sim, k=self.k - self.w0, phi=self.phi, U=self.U,
                                                  motion=self.motion))
 
-    def advance(self, duration: float) -> None:
+    def _end(self, duration: float) -> int:
+        """The grid index ``duration`` after now (a whole number of steps within the prepared run)."""
         steps = int(round(duration / self.settings.dt))
         if steps < 1 or abs(steps * self.settings.dt - duration) > 1e-9 * max(1.0, duration):
             raise SimulationError(f"fe: advance({duration}) must be a positive multiple of dt = {self.settings.dt}")
         k1 = self.k + steps
         if k1 > self.N - 1:
             raise SimulationError(f"fe: advance beyond the prepared run (t_end = {self.settings.t_end} s)")
+        return k1
+
+    def advance(self, duration: float) -> None:
+        k1 = self._end(duration)
         # Ü at the start from the equation of motion, as set_state does, so that an advance from a
         # state is the same whether or not the state was set (Newton leaves Ü consistent only to
         # its tolerance)
         self._put(*self.get_state_parts())
+        self._run_to(k1)
+
+    def _run_to(self, k1, impacts=None):
+        """The clearance integrator from now to grid index k1, opening windows on the way
+        (``impacts``: a list that collects the impact table of every window left)."""
         while self.k < k1:
             if self.k >= self.w1:
                 approach = self.approach
+                if impacts is not None:
+                    impacts.append(self._impacts())
                 self._open(self.k)
                 self.approach = approach
                 self.A[0] = self.run.accel(0, self.U[0], self.V[0], self.approach)
             kk = min(k1, self.w1)
             self.approach = self.run.run(self.k - self.w0, kk - self.w0, self.U, self.V, self.A, self.approach)
             self.k = kk
+
+    def _impacts(self):
+        """The current window's impact table, its times (grid-relative there) in the run's time."""
+        imp = self.run.impacts()
+        imp[:, [1, 4]] += self.w0 * self.settings.dt
+        return imp
+
+    def sample(self, duration: float, every: int) -> dict:
+        """Advance by ``duration`` as one uninterrupted run (the integration of ``simulate``, not
+        a chain of advances: Ü is not re-evaluated between samples) and sample the contact
+        variables after every ``every`` grid steps: a strided response for records too long for
+        one (``simulate`` keeps every step). Returns ``t`` (m,), ``ex``, ``ey``, ``delta``, ``fn``
+        (m, joints) at the samples and ``impacts``, the impact table's rows
+        (:data:`flexchaos.results.IMPACT_VARS`) of the impacts that started in the span (one under
+        way where a planning window ends is closed there: its end is NaN, its peak that of its
+        part in the window)."""
+        k1, every = self._end(duration), int(every)
+        if every < 1 or (k1 - self.k) % every:
+            raise SimulationError(f"fe: sample every {every} steps must divide the {k1 - self.k} steps of the span")
+        m, nc = (k1 - self.k) // every, self.nc
+        out = {"t": np.zeros(m), **{key: np.zeros((m, nc)) for key in ("ex", "ey", "delta", "fn")}}
+        impacts = []
+        self._put(*self.get_state_parts())       # as advance does; forgets the impact table
+        for j in range(m):
+            self._run_to(self.k + every, impacts)
+            e = self.offset()
+            delta, fn = self.contact()
+            out["t"][j], out["ex"][j], out["ey"][j], out["delta"][j], out["fn"][j] = self.time, e[:, 0], e[:, 1], delta, fn
+        impacts.append(self._impacts())
+        self.run.forget_impacts()
+        out["impacts"] = np.concatenate(impacts) if impacts else np.zeros((0, 6))
+        return out
 
     def get_state_parts(self):
         i = self.k - self.w0

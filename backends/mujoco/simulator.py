@@ -772,6 +772,38 @@ class MujocoSystem:
             self.run.advance(k)
             n -= k
 
+    def sample(self, duration: float, every: int) -> dict:
+        """Advance by ``duration`` and sample the contact variables after every ``every`` output
+        steps (``dt`` of the run, ``n_sub`` internal steps each): the samples of ``simulate`` at
+        those steps (the same stepping and sampling), for records too long for one response.
+        Returns ``t`` (m,), ``ex``, ``ey``, ``delta``, ``fn`` (m, joints) and ``impacts``, the rows
+        (:data:`flexchaos.results.IMPACT_VARS`) of the impacts that started in the span."""
+        r = self.run
+        c = r.contacts
+        if c is None:
+            raise SimulationError("mujoco: sample() needs clearance joints (it samples their contact variables)")
+        dt = r.settings.dt
+        steps = int(round(duration / dt))
+        every = int(every)
+        if steps < 1 or abs(steps * dt - duration) > 1e-9 * max(1.0, duration) or every < 1 or steps % every:
+            raise SimulationError(f"mujoco: sample({duration}, every={every}) needs a whole number of samples of "
+                                  f"{every} output steps of {dt:g} s")
+        m, nc = steps // every, len(c.names)
+        c._open = [-1] * nc                      # impacts are recorded from their start in the span
+        n0 = len(c.impacts)
+        rows = []
+        block = max(1, BLOCK_STEPS // (every * r.n_sub))
+        done = 0
+        while done < m:
+            n = min(block, m - done)
+            rows.extend(r.advance(n * every * r.n_sub, sample_every=every * r.n_sub))
+            done += n
+        con = np.asarray(rows)[:, 9:].reshape(m, nc, 4)
+        out = {"t": float(r.d.time) - dt * every * np.arange(m - 1, -1, -1)}
+        out.update({key: con[:, :, i] for i, key in enumerate(("ex", "ey", "delta", "fn"))})
+        out["impacts"] = np.array(c.impacts[n0:], float).reshape(-1, 6)
+        return out
+
     def offset(self) -> np.ndarray:
         """(nc, 2): every clearance joint's journal centre relative to its bearing centre now, e
         [m] (``contact_ex``, ``contact_ey`` of a response), for records sampled from the system."""
