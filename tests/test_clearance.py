@@ -664,3 +664,59 @@ def test_fe_clearance_system_offset_is_the_responses_contact_ex_ey(model):
     e = system.offset()
     assert e.shape == (1, 2) and abs(float(np.hypot(*e[0]))) > 1e-5
     assert np.allclose(e[0], [ds.contact_ex.values[-1, 0], ds.contact_ey.values[-1, 0]], rtol=0, atol=1e-12)
+
+
+def _impact_rows(ds):
+    cols = ("impact_joint", "impact_time", "impact_velocity", "impact_peak_force", "impact_end", "impact_peak_delta")
+    return np.column_stack([ds[c].values for c in cols])
+
+
+def test_fe_clearance_system_sample_is_the_simulation_at_the_sampled_steps():
+    """sample() (the strided response of long records) is one uninterrupted run of simulate()'s
+    integrator: at every 20th step the journal offset and the penetration equal the response's to
+    round-off (offset() sums S U in another order), the normal force to the Python law's
+    round-off against the kernel's, and the impact table is the response's, row for row."""
+    fe = backends.create("fe", _loose_slider_crank(5e-4, 6.95e10))
+    ds = fe.simulate(t_end=0.003, dt=1e-5)
+    system = fe.dynamical_system(t_end=0.003, dt=1e-5)
+    rec = system.sample(0.003, 20)
+    k = np.arange(20, 301, 20)
+    assert rec["t"] == pytest.approx(ds.time.values[k], abs=1e-15)
+    for key, tol in (("ex", 1e-15), ("ey", 1e-15), ("delta", 1e-15), ("fn", 1e-8)):
+        assert np.abs(rec[key][:, 0] - ds[f"contact_{key}"].values[k, 0]).max() <= tol, key
+    imp = _impact_rows(ds)
+    assert len(imp) >= 3 and rec["impacts"].shape == imp.shape
+    np.testing.assert_array_equal(rec["impacts"][:, :4], imp[:, :4])
+    assert system.time == pytest.approx(0.003)
+    with pytest.raises(SimulationError, match="must divide"):
+        fe.dynamical_system(t_end=0.003, dt=1e-5).sample(0.003, 7)
+
+
+def test_fe_clearance_system_sample_across_windows_keeps_the_run_times():
+    """Sampled across planning windows (30 steps each), the impacts carry the run's times, not
+    the window's (the same impacts as the one-window sample, to the windows' 1e-8 of the motion)."""
+    fe = backends.create("fe", _loose_slider_crank(5e-4, 6.95e10))
+    whole = fe.dynamical_system(t_end=0.002, dt=1e-5)
+    parts = type(whole)(fe, whole.settings, window=30)
+    a, b = whole.sample(0.002, 10), parts.sample(0.002, 10)
+    assert parts.w0 > 0 and np.abs(a["ex"] - b["ex"]).max() < 1e-8 * np.abs(a["ex"]).max()
+    ia, ib = a["impacts"], b["impacts"]
+    assert len(ia) >= 2 and len(ib) >= len(ia)       # an impact under way at a window's end is split there
+    for row in ia:
+        assert np.min(np.abs(ib[:, 1] - row[1])) < 1e-7
+
+
+def test_fe_clearance_system_advance_is_unchanged_by_sample():
+    """advance() (Benettin's stepping) after the sample refactor: an advance from a state equals
+    the same advance from that state set again, and a sample from rest ends where simulate ends."""
+    fe = backends.create("fe", _loose_slider_crank(5e-4, 6.95e10))
+    ds = fe.simulate(t_end=0.002, dt=1e-5)
+    system = fe.dynamical_system(t_end=0.003, dt=1e-5)
+    system.sample(0.002, 50)
+    s = system.get_state()
+    assert s[:fe.n_dof][fe.tool_dofs[1]] == ds.y.values[-1]
+    system.advance(0.0005)
+    s1 = system.get_state()
+    system.set_state(s)
+    system.advance(0.0005)
+    assert np.array_equal(system.get_state(), s1)

@@ -129,3 +129,75 @@ def test_backend_source_samples_whole_revolutions_on_fe():
     assert e.shape == (4, 2) and np.all(np.hypot(*e.T) < 2 * 5e-4) and np.ptp(e) > 0
     sys_ = src.system(1, 1)
     assert sys_.time == pytest.approx(T, rel=1e-12)
+
+
+# ---------------------------------------------------------------- backends' long records (default: fixed data)
+def _stub_source(steps=200):
+    """A BackendSource without a backend: its sampled run is sample j = 1, 2, ... at t = j T/per_rev
+    with e_x = j, e_y = −j (the indices of the sub-samples are then the samples' own numbers)."""
+    src = cc.BackendSource.__new__(cc.BackendSource)
+    src.period, src.steps, src.name = 1.0, steps, "stub"
+
+    def sampled(n_transient, n_rev, per_rev):
+        j = np.arange(1, n_rev * per_rev + 1, dtype=float)
+        return {"t": n_transient + j / per_rev, "ex": j[:, None], "ey": -j[:, None]}
+    src.sampled = sampled
+    return src
+
+
+def test_backend_records_are_sub_samples_of_one_sampled_run():
+    """records() of a backend takes the strobe (end of every revolution), the journal path (the
+    first `dense` revolutions at 200 per revolution) and the surrogate series (every 4th sample:
+    50 per revolution) from one run, at the samples records() takes from separate runs."""
+    s = cc.Settings(transient=3, strobe=120, dense=7, surrogate_points=300)
+    rec = cc.records(_stub_source(), s)
+    np.testing.assert_array_equal(rec["strobe"], 200.0 * np.arange(1, 121))
+    assert rec["dense"].shape == (7 * 200, 2) and rec["dense"][-1].tolist() == [1400.0, -1400.0]
+    np.testing.assert_array_equal(rec["surrogate"], 4.0 * np.arange(1, 301))
+    assert rec["dense_dt"] == 1.0 / 200
+
+
+def test_long_statistics_on_a_fixed_record():
+    """long_statistics on a fixed record of 2 revolutions at 4 samples each: impacts per
+    revolution, contact share, mean force, quantiles, the Poincaré occupation of the strobe."""
+    c = 1e-3
+    rec = {"t": np.arange(1, 9) / 4.0,
+           "ex": np.array([0, 0, 0, 0.5e-3, 0, 0, 0, -0.95e-3])[:, None],
+           "ey": np.array([0, 0, 0, 0.5e-3, 0, 0, 0, 0.05e-3])[:, None],
+           "delta": np.array([-1, 1, 1, -1, -1, 1, -1, -1])[:, None] * 1e-6,
+           "fn": np.array([0, 100, 300, 0, 0, 400, 0, 0], float)[:, None],
+           "impacts": np.array([[0, 0.3, 1.0, 300, 0.7, 1e-6], [0, 1.4, 3.0, 400, 1.6, 1e-6]])}
+    st = cc.long_statistics(rec, c, 1.0, 4)
+    assert st["revolutions"] == 2 and st["impacts_per_rev"] == 1.0
+    assert st["contact_share"] == 3 / 8 and st["mean_force"] == 100.0
+    assert st["impact_velocity_p50"] == 2.0 and st["peak_force_max"] == 400.0
+    h = np.array(st["poincare_histogram"])
+    assert h.sum() == 2 and st["poincare_cells"] == 2 and st["poincare_halves_tv"] == 1.0
+    assert cc.total_variation(h, h) == 0.0
+
+
+def test_clearance_compare_tables_flag_what_is_outside():
+    """The cross-backend tables from a bench record (fixed numbers): a statistic 30 % off the
+    reference is flagged outside its 5 % tolerance, the others within; exponents 10 % apart are
+    within 25 %, and a skipped backend is listed with its reason."""
+    from flexchaos.validation import clearance_compare as ccmp
+    base = {"impacts_per_rev": 12.0, "contact_share": 0.78, "mean_force": 1700.0, "impact_velocity_p10": 0.2,
+            "impact_velocity_p50": 1.0, "impact_velocity_p90": 2.5, "peak_force_p50": 1e4, "peak_force_p90": 2.2e4,
+            "peak_force_max": 4e4, "poincare_histogram": [[5, 5], [0, 10]], "poincare_halves_tv": 0.1}
+    per = {**{k: None for k in base}, "contact_share": 1.0, "mean_force": 1480.0,
+           "poincare_histogram": [[20, 0], [0, 0]], "poincare_halves_tv": 0.0}
+    notes = lambda st, sp: {"statistics": st, "statistics_periodic": sp, "mle_benettin": "stderr 20 1/s; surrogate (pps) p = 0.025, rejected True",  # noqa: E731
+                            "zero_one_K": "chaotic (1000 once-per-revolution samples)", "mle_rosenstein": "divergence True"}
+    bench = {"reference_values": {"mle_benettin": 400.0, "mle_benettin_periodic": -400.0},
+             "backends": {"fe": {"values": {"mle_benettin": 440.0, "mle_benettin_periodic": -420.0},
+                                 "notes": notes({**base, "mean_force": 1700 * 1.3}, per), "wall_s": 1.0},
+                          "mujoco": {"values": {"mle_benettin": 420.0, "mle_benettin_periodic": -380.0},
+                                     "notes": notes(base, per), "wall_s": 1.0}},
+             "missing": {"exudyn": "skipped: rigid member 'rod' must be clamped to a motor"}}
+    text, ok = ccmp.tables(bench, {"": base, "_periodic": per})
+    assert not ok
+    row = next(line for line in text.splitlines() if "mean normal force" in line and "0.5 mm" in line)
+    assert row.count("**outside**") == 2 and "+30.0%" in row        # fe vs the reference and vs mujoco
+    assert "fe against reference +10.0% (within)" in text and "OUTSIDE" not in text
+    assert "exudyn: skipped: rigid member 'rod'" in text
+    assert text.count("**outside**") == 2

@@ -266,3 +266,25 @@ def test_mujoco_builds_the_all_rigid_benchmark():
     delta = ds.contact_delta.values[:, 0]
     assert (delta <= 0).any() and (delta > 0).any() and delta.max() < 0.25 * 5e-4
     assert settings_of(ds)["damping_delivered"]["note"].startswith("all members rigid")
+
+
+@pytest.mark.mujoco
+def test_mujoco_system_sample_is_the_simulation_at_the_sampled_steps():
+    """sample() (the strided record of the bench's long runs) steps and samples as simulate():
+    on the all-rigid benchmark at 200 output steps per revolution (60 internal contact steps
+    each), every 5th sample and the impact table equal the response's bit for bit."""
+    need("mujoco")
+    import math
+    model = load_model("clearance_slider_crank")
+    T = 2 * math.pi / model.trajectory.omega
+    sim = backends.create("mujoco", model)
+    dt = T / 200
+    ds = sim.simulate(t_end=100 * dt, dt=dt)
+    rec = sim.dynamical_system(t_end=100 * dt, dt=dt).sample(100 * dt, 5)
+    k = np.arange(5, 101, 5)
+    for key in ("ex", "ey", "delta", "fn"):
+        np.testing.assert_array_equal(rec[key][:, 0], ds[f"contact_{key}"].values[k, 0])
+    cols = ("impact_joint", "impact_time", "impact_velocity", "impact_peak_force")
+    imp = np.column_stack([ds[c].values for c in cols])
+    assert len(imp) >= 3
+    np.testing.assert_array_equal(rec["impacts"][:, :4], imp)

@@ -101,6 +101,37 @@ TOLERANCES: dict[str, Tolerance] = {
                                                    "first (axial) impact meets the whole rod instead of its end: "
                                                    "8.35-8.37 kN over contact steps, 2.0x fe's 4.1 kN (exudyn with EA "
                                                    "x100 gives 6.6 kN); up to 2.5x fe's"),
+    # the all-rigid clearance_slider_crank's long records (1000 revolutions after 100, contact
+    # variables 200 times per revolution, about 12 600 impacts at c = 0.5 mm): every backend against
+    # the reference ODE and against each other (validation/clearance_compare.py). The sampling
+    # error of these statistics is small (a quantile of 12 600 impacts: ~1 %); what separates the
+    # backends is how each integrates the contact (the reference: adaptive Dormand-Prince with
+    # located contacts; fe: Newmark at 2e-6 s, substeps and located starts, the rod's small
+    # rigid-body coordinates about the ideal motion; mujoco: the force applied explicitly from the
+    # state at each 1e-6 s step, starts interpolated in delta). The bounds were set before the long
+    # runs, from 100-revolution runs of all three (docs/bench.md), at about twice their spread.
+    "clearance_mle_across_backends": Tolerance(rel=0.25, reason="issue 13: the largest exponents of the backends "
+                                               "within 25 % of each other (and of the reference)"),
+    "clearance_long_impacts_per_rev": Tolerance(rel=0.10, reason="impacts per revolution: 11.5-12.7 over the three "
+                                                "on 100 revolutions (fe 8 % below the reference)"),
+    "clearance_long_contact_share": Tolerance(abs=0.03, reason="share of the samples in contact: 0.771-0.791 over "
+                                              "the three on 100 revolutions"),
+    "clearance_long_mean_force": Tolerance(rel=0.05, reason="time-mean normal force, set by the rod's and the "
+                                           "slider's inertia loads (the mechanism, not the contact model): within "
+                                           "1.3 % over the three on 100 revolutions"),
+    "clearance_long_impact_velocity": Tolerance(rel=0.15, reason="quantiles (10/50/90 %) of the impacts' approach "
+                                                "velocities: within 11 % over the three on 100 revolutions (p50 "
+                                                "1.02 against 1.13 m/s); grazing impacts (p10, 0.2 m/s) depend most on "
+                                                "how a start is detected"),
+    "clearance_long_peak_force": Tolerance(rel=0.15, reason="quantiles (50/90 %) of the impacts' peak forces: within "
+                                           "7 % over the three on 100 revolutions"),
+    "clearance_long_peak_force_max": Tolerance(rel=0.30, reason="the largest peak force of a record is one extreme "
+                                               "impact: 38.7-44.0 kN over the three on 100 revolutions (13 %)"),
+    "clearance_long_poincare_tv": Tolerance(abs=0.25, reason="total variation between two records' Poincare "
+                                            "occupations (1000 once-per-revolution points on 0.2 c cells): two "
+                                            "independent records of the same attractor differ by about the "
+                                            "record's own halves (printed beside it); 0.25 allows that and a "
+                                            "little more"),
 }
 
 

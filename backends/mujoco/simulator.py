@@ -792,13 +792,15 @@ class MujocoSystem:
         c._open = [-1] * nc                      # impacts are recorded from their start in the span
         n0 = len(c.impacts)
         rows = []
-        block = max(1, BLOCK_STEPS // (every * r.n_sub))
+        # simulate's blocks of controls, sampled at every output step as simulate samples (a
+        # block's control times start from d.time: other blocks would differ at round-off)
+        block = max(1, BLOCK_STEPS // r.n_sub)
         done = 0
-        while done < m:
-            n = min(block, m - done)
-            rows.extend(r.advance(n * every * r.n_sub, sample_every=every * r.n_sub))
+        while done < steps:
+            n = min(block, steps - done)
+            rows.extend(r.advance(n * r.n_sub, sample_every=r.n_sub))
             done += n
-        con = np.asarray(rows)[:, 9:].reshape(m, nc, 4)
+        con = np.asarray(rows)[every - 1::every, 9:].reshape(m, nc, 4)
         out = {"t": float(r.d.time) - dt * every * np.arange(m - 1, -1, -1)}
         out.update({key: con[:, :, i] for i, key in enumerate(("ex", "ey", "delta", "fn"))})
         out["impacts"] = np.array(c.impacts[n0:], float).reshape(-1, 6)
