@@ -38,6 +38,8 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from scipy.spatial import cKDTree
+
 from ._util import AnalysisInputError, as_array, jsonable, time_step_of
 from .embedding import cao_dimension, delay_autocorr, delay_embed, delay_mutual_information, nearest_neighbours
 from .noise import noise_level, simple_noise_reduction
@@ -64,6 +66,12 @@ PREFILTER_MIN_SAMPLES = 15.0
 DENOISE_EPS = 4.0
 DENOISE_HALF_WIDTH = 1
 DENOISE_PASSES = 2
+#: jacobian=True: local linear maps over JACOBIAN_STEP_FRACTION of the mean period (at least one
+#: sample), fitted by least squares to JACOBIAN_NEIGHBOURS x (number of coordinates) neighbours,
+#: directions whose singular value is below JACOBIAN_RCOND of the largest left out
+JACOBIAN_STEP_FRACTION = 0.1
+JACOBIAN_NEIGHBOURS = 5
+JACOBIAN_RCOND = 0.02
 #: distance="transverse": the local flow direction is Y(i+q) - Y(i-q), q = mean period / this
 TANGENT_SAMPLES = 20.0
 
@@ -96,6 +104,9 @@ class LyapunovResult:
     divergence_smoothed : ndarray
         y(i) averaged over one mean period (sampled flows; y itself for maps): the curve the
         window is found on and the line is fitted to.
+    mle_jacobian : float
+        With ``jacobian=True``: the largest exponent from local linear maps fitted on the same
+        embedding (Sano & Sawada 1985), a cross-check [1/s]; NaN otherwise.
     """
 
     mle: float
@@ -120,6 +131,7 @@ class LyapunovResult:
     divergence: np.ndarray = field(repr=False)
     pair_counts: np.ndarray = field(repr=False)
     divergence_smoothed: np.ndarray | None = field(default=None, repr=False)
+    mle_jacobian: float = float("nan")
     parameters: dict = field(default_factory=dict)
     notes: tuple[str, ...] = ()
 
@@ -134,7 +146,8 @@ def lyapunov_rosenstein(series, dt: float | None = None, *, channels=None, delay
                         fit_fractions: tuple[float, float] = FIT_FRACTIONS, min_rise: float = MIN_RISE,
                         min_r2: float = MIN_R2, max_dim: int = 10, distance: str = "full",
                         tangent_half_width: int | None = None, prefilter: int | str | None = None,
-                        denoise: float | str | None = None, workers: int = 1) -> LyapunovResult:
+                        denoise: float | str | None = None, jacobian: bool = False,
+                        workers: int = 1) -> LyapunovResult:
     """Largest Lyapunov exponent by Rosenstein's method, with a divergence verdict.
 
     Parameters
@@ -172,6 +185,9 @@ def lyapunov_rosenstein(series, dt: float | None = None, *, channels=None, delay
         the data (:func:`flexchaos.analysis.noise.noise_level`) and applies the reduction only
         where ``prefilter="auto"`` does not (a mean period below 15 samples: maps). Off by
         default.
+    jacobian : bool
+        Also estimate the exponent from local linear maps (:func:`local_jacobian_lle`, Sano &
+        Sawada 1985) on the same embedding: ``mle_jacobian``. Off by default.
     workers : int
         Threads for the KD-tree queries (-1: all cores).
 
@@ -326,10 +342,55 @@ def lyapunov_rosenstein(series, dt: float | None = None, *, channels=None, delay
         if r2 < min_r2:
             why.append(f"R^2 = {r2:.2f} (< {min_r2}): no linear region")
         notes.append("no exponential divergence: " + "; ".join(why))
+    mle_jac = float("nan")
+    if jacobian:
+        step = max(1, int(round(JACOBIAN_STEP_FRACTION * p_steps)))
+        mle_jac = local_jacobian_lle(y_emb, theiler, step) / dt
+        params["jacobian_step"] = step
     return LyapunovResult(mle=float(slope / dt), exponential_divergence=verdict, divergence_rise=rise,
                           r2=r2, fit_range=(i0 * dt, i1 * dt), fit_steps=(int(i0), int(i1)),
                           plateau=plateau, saturated=saturated, notes=tuple(notes),
-                          divergence_smoothed=ys, **common)
+                          divergence_smoothed=ys, mle_jacobian=mle_jac, **common)
+
+
+def local_jacobian_lle(y_emb: np.ndarray, theiler: int, step: int, *, neighbours: int | None = None,
+                       rcond: float = JACOBIAN_RCOND) -> float:
+    """Largest Lyapunov exponent [per sample] from local linear maps of the delay vectors
+    (Sano & Sawada 1985, Phys. Rev. Lett. 55, 1082; Eckmann, Kamphorst, Ruelle & Ciliberto
+    1986, Phys. Rev. A 34, 4971).
+
+    Every ``step`` samples along the record, the map of the separations from the reference
+    point to its ``neighbours`` nearest admissible neighbours (|j - j'| > ``theiler``), ``step``
+    samples later, is fitted by least squares, ``dY(+step) = dY J``; a tangent vector is carried
+    through the product of these maps and renormalised each time, and the exponent is the mean
+    log stretch per sample. Directions in which the neighbours spread by less than ``rcond`` of
+    the widest (the singular values of the separations) are not resolved by the neighbourhood
+    and are left out of the fit (minimum-norm least squares): in an over-embedded space they
+    would give spurious exponents. Unlike Rosenstein's curve it needs no separation to stay
+    small for several e-folds: each map covers ``step`` samples only."""
+    n = y_emb.shape[0] - step
+    k = int(neighbours) if neighbours is not None else JACOBIAN_NEIGHBOURS * y_emb.shape[1]
+    refs = np.arange(0, n, step)
+    if n <= k + 2 * theiler + 1 or refs.size < 10:
+        raise AnalysisInputError(f"series too short for local linear maps: {n} delay vectors, "
+                                 f"{k} neighbours, temporal exclusion {theiler}")
+    tree = cKDTree(y_emb[:n])
+    q = min(n, k + 2 * theiler + 1)
+    _, idx = tree.query(y_emb[refs], k=q)
+    ok = np.abs(idx - refs[:, None]) > theiler
+    order = np.argsort(~ok, axis=1, kind="stable")[:, :k]
+    nb = np.take_along_axis(idx, order, axis=1)
+    v = np.full(y_emb.shape[1], 1.0 / math.sqrt(y_emb.shape[1]))
+    total = 0.0
+    for r, j in enumerate(refs):
+        jac = np.linalg.lstsq(y_emb[nb[r]] - y_emb[j], y_emb[nb[r] + step] - y_emb[j + step], rcond=rcond)[0]
+        w = v @ jac
+        norm = float(np.linalg.norm(w))
+        if not norm > 0:
+            return float("nan")
+        total += math.log(norm)
+        v = w / norm
+    return total / (refs.size * step)
 
 
 def _prefilter_width(prefilter, p_steps: float, n: int) -> int:

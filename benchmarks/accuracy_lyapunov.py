@@ -1,18 +1,23 @@
 """Accuracy of the largest-exponent estimators on systems with known exponents.
 
-    python benchmarks/accuracy_lyapunov.py                  # print the tables (about 5-10 min)
+    python benchmarks/accuracy_lyapunov.py                  # print the tables (about 50 min of CPU)
     python benchmarks/accuracy_lyapunov.py --write-docs     # and put them into docs/analysis.md
+    python benchmarks/accuracy_lyapunov.py --systems logistic,henon   # only these rows (exploring)
 
 Rows: the logistic and Hénon maps, the Lorenz flow at two parameter sets, two spiral-type flows
 (Rössler, Sprott's jerk flow), a hyperchaotic flow (Rössler 1979), each clean and with 1 % and
 5 % observational noise (Gaussian, standard deviation a fraction of the series'), x observed,
 at Rosenstein's lengths (N = 500 for the maps, 5000 for the flows). Each row is the mean over
-``--realisations`` records (independent initial conditions and noise), with the scatter; the
+``--realisations`` records (other initial conditions for the maps, disjoint stretches of one
+trajectory for the flows, independent noise), with the scatter; the
 reference is the exponent from the equations (QR on the variational equations for the flows,
 ln 2 and the long Benettin value for the maps), recomputed here. Targets (issue 10): maps within
 10 %, flows within 15 %, noisy variants within 25 %, and the divergence verdict true on every
 chaotic row and false on the regular controls. Held-out rows (other observables, Rössler at
-c = 10) are shown below the table with the same columns but no target.
+c = 10) are shown below the table with the same columns but no target. Beside them: the same
+records' local-Jacobian exponent (``jacobian=True``), the clean flows with
+``distance="transverse"``, and every row again with the noise option that applies to it
+(``denoise="auto"`` on maps, ``prefilter="auto"`` on flows).
 """
 
 from __future__ import annotations
@@ -68,22 +73,31 @@ def references(t_scale: float = 1.0, batches: int = 8, only=None) -> dict:
     return ref
 
 
+#: time between the end of one flow record and the start of the next [time units]
+RECORD_GAP = 37.0
+
+
 def _series(system: str, seed: int, component: int = 0, n: int | None = None):
-    """Record ``seed`` of a system: (x, dt). Initial conditions move along the attractor."""
+    """Record ``seed`` of a system: (x, dt). Maps: other initial conditions. Flows: disjoint
+    stretches of one trajectory, ``RECORD_GAP`` time units apart (several Lyapunov times, so
+    the records are as good as independent). Until 2026-12-16 the flow records started 37 time
+    units apart, so at dt = 0.1 (records of 500 time units) the five overlapped: one
+    trajectory of 650 time units, and their scatter was no scatter between records."""
+    n = n or (500 if system in ("logistic", "henon") else 5000)
     if system == "logistic":
-        return ts.logistic_series(n or 500, x0=0.1013 + 0.0371 * seed), 1.0
+        return ts.logistic_series(n, x0=0.1013 + 0.0371 * seed), 1.0
     if system == "henon":
-        return ts.henon_series(n or 500, x0=(0.1 + 0.02 * seed, 0.1)), 1.0
+        return ts.henon_series(n, x0=(0.1 + 0.02 * seed, 0.1)), 1.0
     fl = ts.FLOWS[system]
-    x = ts.flow_series(system, n or 5000, transient=fl.transient + 37.0 * seed, full=True)
+    x = ts.flow_series(system, n, transient=fl.transient + seed * (n * fl.dt + RECORD_GAP), full=True)
     return x[:, component], fl.dt
 
 
 def _estimate(x, dt, noise, rng, **kw):
     if noise:
         x = x + noise * x.std() * rng.standard_normal(x.size)
-    r = lyapunov_rosenstein(x, dt, **kw)
-    return r.mle, r.exponential_divergence
+    r = lyapunov_rosenstein(x, dt, jacobian=True, **kw)
+    return r.mle, r.exponential_divergence, r.mle_jacobian
 
 
 MAPS = ("logistic", "henon")
@@ -107,12 +121,14 @@ def chaotic_rows(ref: dict, n_real: int, systems=None, components=(0,), noises=N
                 rng = np.random.default_rng(1000 + int(noise * 1000))
                 est = [_estimate(x, dt, noise, rng, **kw_s) for x, dt in recs]
                 mle = np.array([e[0] for e in est])
+                jac = np.array([e[2] for e in est])
                 rows.append({"system": system, "component": "xyzw"[comp], "noise": noise,
                              "kind": "noisy" if noise else kind, "ref": ref[system],
                              "ref_se": ref.get(system + "_stderr"),
                              "mean": float(mle.mean()), "sd": float(mle.std(ddof=1)) if mle.size > 1 else 0.0,
                              "first": float(mle[0]), "diverging": int(sum(e[1] for e in est)),
-                             "n": len(est), "N": recs[0][0].size, "dt": recs[0][1]})
+                             "n": len(est), "N": recs[0][0].size, "dt": recs[0][1],
+                             "jac_mean": float(jac.mean()), "jac_sd": float(jac.std(ddof=1)) if jac.size > 1 else 0.0})
                 _say(f"{system} {rows[-1]['component']} noise {noise:.0%}: mean {rows[-1]['mean']:.4f} "
                      f"(ref {ref[system]:.4f}, {rows[-1]['mean'] / ref[system] - 1:+.1%})")
     return rows
@@ -124,9 +140,10 @@ def regular_rows() -> list[dict]:
     out = []
     for name, x in cases.items():
         step = 1.0 if "logistic" in name else dt
-        r = lyapunov_rosenstein(x, step)
+        r = lyapunov_rosenstein(x, step, jacobian=True)
         o = lyapunov_rosenstein(x, step, prefilter="auto", denoise="auto")
         out.append({"system": name, "mle": r.mle, "rise": r.divergence_rise, "diverging": r.exponential_divergence,
+                    "jacobian": r.mle_jacobian,
                     "rise_options": o.divergence_rise, "diverging_options": o.exponential_divergence})
     return out
 
@@ -155,6 +172,17 @@ def format_tables(rows, held_out, regular, transverse=None, prefiltered=None) ->
                      f"{r['diverging']}/{r['n']} | {'yes' if ok else '**no**'} |")
     lines.append("")
     lines.append(f"{n_in} of {len(rows)} rows inside their target.")
+    lines += ["", "The same records, the exponent from local linear maps on the same embedding (`jacobian=True`, "
+              "`mle_jacobian`; Sano & Sawada 1985), a cross-check with no verdict of its own:", "",
+              "| system | noise | Rosenstein (error) | local Jacobian: mean ± sd (error) | inside |", "|---|---|---|---|---|"]
+    n_jac = 0
+    for r in rows:
+        err = r["jac_mean"] / r["ref"] - 1
+        ok = abs(err) <= TARGET[r["kind"]]
+        n_jac += ok
+        lines.append(f"| {_name(r)} | {r['noise']:.0%} | {r['mean']:.4f} ({r['mean'] / r['ref'] - 1:+.1%}) | "
+                     f"{r['jac_mean']:.4f} ± {r['jac_sd']:.4f} ({err:+.1%}) | {'yes' if ok else '**no**'} |")
+    lines += ["", f"{n_jac} of {len(rows)} rows inside their target with the local Jacobian estimate."]
     if transverse:
         lines += ["", "The same clean flow rows with `distance=\"transverse\"` (the separation's component "
                   "along the flow removed):", "",
@@ -193,14 +221,15 @@ def format_tables(rows, held_out, regular, transverse=None, prefiltered=None) ->
                          f"{r['diverging']}/{r['n']} |")
     lines += ["", "Regular controls (N = 5000, dt = 0.01): the verdict must be false, also with "
               "`prefilter=\"auto\", denoise=\"auto\"`.", "",
-              "| signal | slope [1/s] | rise [e-folds] | verdict divergent | with the noise options: rise, verdict |",
-              "|---|---|---|---|---|"]
+              "| signal | slope [1/s] | rise [e-folds] | verdict divergent | with the noise options: rise, verdict | "
+              "local Jacobian [1/s] |", "|---|---|---|---|---|---|"]
     for r in regular:
         mle = "—" if not np.isfinite(r["mle"]) else f"{r['mle']:.3f}"
         rise = "—" if not np.isfinite(r["rise"]) else f"{r['rise']:.2f}"
         ro = "—" if not np.isfinite(r["rise_options"]) else f"{r['rise_options']:.2f}"
         lines.append(f"| {r['system']} | {mle} | {rise} | {'**yes**' if r['diverging'] else 'no'} | "
-                     f"{ro}, {'**yes**' if r['diverging_options'] else 'no'} |")
+                     f"{ro}, {'**yes**' if r['diverging_options'] else 'no'} | "
+                     f"{'—' if not np.isfinite(r['jacobian']) else format(r['jacobian'], '.3f')} |")
     return "\n".join(lines)
 
 

@@ -306,3 +306,20 @@ def test_simple_noise_reduction_keeps_a_line_and_bad_denoise_values_are_refused(
     for bad in (0, 1.0, -0.1, "yes", True, [0.1]):
         with pytest.raises(AnalysisInputError, match="denoise"):
             lyapunov_rosenstein(ts.henon_series(500), 1.0, denoise=bad)
+
+
+def test_local_jacobian_cross_check_on_maps_and_lorenz(series):
+    """``jacobian=True`` adds the exponent from local linear maps on the same embedding (Sano &
+    Sawada 1985). Means of five records: logistic -1 %, Hénon +2 % (map records of the accuracy
+    benchmark; one record scatters by 2 % and 6 %), Lorenz -3 % (the five shipped records; one
+    scatters by 10 %, so the mean by about 5 %). Rosenstein's ``mle`` and verdict do not change."""
+    cases = [([ts.logistic_series(500, x0=0.1013 + 0.0371 * s) for s in range(5)], 1.0, math.log(2), 0.10),
+             ([ts.henon_series(500, x0=(0.1 + 0.02 * s, 0.1)) for s in range(5)], 1.0, ts.HENON_LLE, 0.10),
+             ([series(f"lorenz_x_{s}") for s in range(5)], 0.01, ts.FLOWS["lorenz"].reference, 0.15)]
+    for recs, dt, reference, target in cases:
+        est = [lyapunov_rosenstein(x, dt, jacobian=True) for x in recs]
+        assert abs(np.mean([r.mle_jacobian for r in est]) / reference - 1) < target
+        assert all(r.parameters["jacobian_step"] >= 1 for r in est)
+    plain = lyapunov_rosenstein(recs[0], 0.01)
+    assert plain.mle == est[0].mle and plain.exponential_divergence == est[0].exponential_divergence
+    assert math.isnan(plain.mle_jacobian)
