@@ -402,14 +402,25 @@ def run_bench(cases=None, backend=None, out="out/bench", levels=None) -> list[di
         for b in backend_list(backend):
             if b in CASE_LEVELS.get(case, LEVELS):
                 runs += run_case(case, b, levels)
+                # what is finished so far, after every backend (a long case interrupted keeps it)
+                every[case] = _runs_json(runs)
+                _write(out, rows + [{**r, "reference_source": source} for r in records(case, runs, reference)], every)
         rows += [{**r, "reference_source": source} for r in records(case, runs, reference)]
-        every[case] = [{"backend": r.backend, "level": r.level, "options": r.options, "values": r.values,
-                        "notes": r.notes, "wall_s": r.wall_s, "skipped": r.skipped, "failed": r.failed} for r in runs]
+        every[case] = _runs_json(runs)
         work_precision_figure(case, runs, reference, out / f"work_precision_{case}.png")
+    _write(out, rows, every)
+    return rows
+
+
+def _runs_json(runs) -> list[dict]:
+    return [{"backend": r.backend, "level": r.level, "options": r.options, "values": r.values,
+             "notes": r.notes, "wall_s": r.wall_s, "skipped": r.skipped, "failed": r.failed} for r in runs]
+
+
+def _write(out, rows, every):
     tmp = out / "bench.json.tmp"
     tmp.write_text(json.dumps({"records": rows, "runs": every}, indent=1, default=float))
     tmp.replace(out / "bench.json")
-    return rows
 
 
 def format_table(rows) -> str:
