@@ -49,6 +49,13 @@ def iaaft(x, rng: np.random.Generator, *, max_iter: int = 200, tol: float = 1e-8
     return s
 
 
+#: normalised prediction errors below this are rounding: an exactly repeating record (fe's periodic
+#: clearance control repeats to 6e-17 m of a 5e-5 m signal, its error 2.7e-14 against its
+#: surrogates' 1e-13; the reference's repeats to 2e-13 m, 5.5e-10 against 4.7e-10..5.2e-10). Any
+#: record with dynamics between its cycles has errors of 1e-3 and more.
+PREDICTION_FLOOR = 1e-9
+
+
 def pseudo_periodic(x, rng: np.random.Generator, *, dim: int, delay: int, rho: float | None = None,
                     k: int = 10) -> np.ndarray:
     """One pseudo-periodic surrogate (Small et al. 2001) of ``x`` with the given embedding.
@@ -137,7 +144,9 @@ def surrogate_test(series, *, null: str = "iaaft", n_surrogates: int = 39, dim: 
     """Rank test of the nonlinear prediction error of ``series`` against surrogates.
 
     ``rank`` is the number of surrogates whose error is <= the data's (0: the data are the most
-    predictable); ``p_value = (1 + rank) / (n_surrogates + 1)``; ``rejected`` if p <= alpha.
+    predictable), errors below PREDICTION_FLOOR counting as 0 (a record that repeats to rounding
+    is the null's periodic orbit: its surrogates' rounding-level errors are not "less
+    predictable"); ``p_value = (1 + rank) / (n_surrogates + 1)``; ``rejected`` if p <= alpha.
     The delay defaults to the Rosenstein rule (min of ACF 1-1/e lag and first MI minimum); long
     series are cut to their first ``max_points`` samples (the test's cost is n_surrogates
     neighbour searches)."""
@@ -163,7 +172,10 @@ def surrogate_test(series, *, null: str = "iaaft", n_surrogates: int = 39, dim: 
     stat = prediction_error(x, dim=dim, delay=delay, horizon=horizon, theiler=theiler)
     surr = np.array([prediction_error(make(), dim=dim, delay=delay, horizon=horizon, theiler=theiler)
                      for _ in range(n_surrogates)])
-    rank = int(np.sum(surr <= stat))
+    # a record predicted to rounding is an exact cycle (the null itself): its error and its
+    # surrogates' are rounding noise, not compared (ties, so never a rejection)
+    floor = lambda e: np.where(e < PREDICTION_FLOOR, 0.0, e)           # noqa: E731
+    rank = int(np.sum(floor(surr) <= floor(stat)))
     p = (1 + rank) / (n_surrogates + 1)
     return SurrogateResult(null=null, statistic=stat, surrogate_statistics=surr, rank=rank, p_value=p,
                            rejected=bool(p <= alpha), alpha=alpha, dim=dim, delay=int(delay),

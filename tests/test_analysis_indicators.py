@@ -130,6 +130,21 @@ def test_pseudo_periodic_surrogates_of_an_exact_cycle_follow_it():
     assert not res.rejected
 
 
+def test_a_record_repeating_to_rounding_is_not_rejected_by_its_rounding():
+    """A cycle whose copies drift by 1e-15 (as fe's periodic clearance control repeats to 6e-17 m
+    of 5e-5 m): the data's prediction error (1e-15) and its surrogates' (7e-15) are rounding; below
+    PREDICTION_FLOOR they tie, so the periodic orbit (the null) is not rejected (it was, p = 0.05)."""
+    from flexchaos.analysis import surrogates
+    k = np.arange(1500)
+    c = np.sin(2 * np.pi * np.arange(50) / 50) + 0.3 * np.sin(6 * np.pi * np.arange(50) / 50 + 0.4)
+    x = c[k % 50] * (1 + 1e-15 * (k // 50))
+    res = surrogate_test(x, null="pps", n_surrogates=19, dim=4, delay=5, horizon=12, seed=0)
+    assert res.statistic < np.median(res.surrogate_statistics) < surrogates.PREDICTION_FLOOR
+    assert not res.rejected and res.p_value == 1.0
+    noisy = surrogate_test(ts.henon_series(1500), n_surrogates=19, seed=1)     # errors far above the floor
+    assert noisy.rejected and noisy.statistic > 1e3 * surrogates.PREDICTION_FLOOR
+
+
 def test_testsystems_follow_the_protocol():
     for s in (ts.LorenzSystem(), ts.DampedOscillator(), ts.MathieuOscillator(), ts.HenonMap(), ts.LogisticMap()):
         assert isinstance(s, DynamicalSystem)
