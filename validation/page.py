@@ -190,6 +190,11 @@ FIGURES = [
      "value comes with a star; without one it is not evidence of chaos.", "sweep:mle_R"),
     ("fig14_", "Fig. 14", "Largest Lyapunov exponent against the speed",
      "As Fig. 13 against the trajectory's angular velocity ω.", "sweep:mle_w"),
+    ("clearance_map_", "(not in the paper)", "The robot with a clearance joint ({b})",
+     "Left: the smallest and largest reaction of the ideal pins E and C over a revolution against ω, from the rigid "
+     "motion (dashed: ω*, where it passes through zero). Right: fe with a clearance on the pin, Benettin's largest "
+     "exponent per (ω, clearance) point, marker by verdict, size by the time in free flight. Look for: the pins "
+     "loaded at the paper's speed; contact loss and any positive exponent only where the load nears zero.", "summary"),
     ("stability_map_", "(not in the paper)", "Stability map ({b})",
      "Largest Floquet exponent of the linear periodic system over radius and speed. Look for: negative everywhere "
      "except in the parametric-resonance tongues.", "sweep:stability"),
