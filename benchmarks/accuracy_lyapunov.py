@@ -23,6 +23,7 @@ records' local-Jacobian exponent (``jacobian=True``), the clean flows with
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 import re
 import sys
@@ -34,6 +35,7 @@ import numpy as np
 from flexchaos.analysis import testsystems as ts
 from flexchaos.analysis.benettin import benettin_lle
 from flexchaos.analysis.rosenstein import lyapunov_rosenstein
+from flexchaos.analysis.sweep import make_executor
 
 DOCS = Path(__file__).resolve().parents[1] / "docs" / "analysis.md"
 BEGIN, END = "<!-- accuracy-table:begin -->", "<!-- accuracy-table:end -->"
@@ -45,31 +47,44 @@ def _say(msg):
     print(msg, file=sys.stderr, flush=True)
 
 
+#: where the work runs: this process (--jobs 1) or local worker processes (analysis.sweep's)
+_EX = make_executor(1)
+
+
+def _submit(fn, *args, **kw):
+    """``fn(*args, **kw)`` on the executor; ``.result()`` gives its value."""
+    return _EX.submit(functools.partial(fn, *args, **kw))
+
+
 def references(t_scale: float = 1.0, batches: int = 8, only=None) -> dict:
     """Largest exponents from the equations (recomputed; printed beside the stored ones): the
     mean of ``batches`` QR runs from points spread over the attractor, with its standard error.
     ``only``: the systems to compute (default all)."""
     ref = {"logistic": math.log(2.0)}
-    if only is None or "henon" in only:
-        ref["henon"] = benettin_lle(ts.HenonMap(), renorm_interval=1, n_renorm=100_000, t_transient=100,
-                                    seed=0).exponent
-    for name, fl in ts.FLOWS.items():
-        if only is not None and name not in only:
-            continue
-        t0 = time.perf_counter()
-        t_total = (8000.0 if fl.kind == "Lorenz-type" else 20000.0) * t_scale
+    henon = _submit(benettin_lle, ts.HenonMap(), renorm_interval=1, n_renorm=100_000, t_transient=100, seed=0) \
+        if only is None or "henon" in only else None
+    names = [n for n in ts.FLOWS if only is None or n in only]
+    t0 = time.perf_counter()
+    plan, starts = {}, {}
+    for name in names:
+        t_total = (8000.0 if ts.FLOWS[name].kind == "Lorenz-type" else 20000.0) * t_scale
         # The batches are consecutive, non-overlapping stretches of one long trajectory (batch
         # means). Starts a few samples apart would be the same numerical trajectory shifted by
         # those samples (the RK4 map is deterministic), so their spread would not be a standard
         # error: that made 8 batches of Lorenz look like 0.9119 +- 0.0007.
-        t_batch = t_total / batches
-        starts = ts.flow_series(name, batches, t_batch + 30.0, full=True)
-        vals = np.array([ts.flow_lyapunov_spectrum(name, t_total=t_batch, t_transient=10.0, x0=x0)[0]
-                         for x0 in starts])
+        plan[name] = (t_total, t_total / batches)
+        starts[name] = _submit(ts.flow_series, name, batches, t_total / batches + 30.0, full=True)
+    runs = {name: [_submit(ts.flow_lyapunov_spectrum, name, t_total=plan[name][1], t_transient=10.0, x0=x0)
+                   for x0 in starts[name].result()] for name in names}
+    for name in names:
+        fl = ts.FLOWS[name]
+        vals = np.array([f.result()[0] for f in runs[name]])
         ref[name] = float(vals.mean())
         ref[name + "_stderr"] = float(vals.std(ddof=1) / np.sqrt(batches))
         _say(f"reference {name}: {ref[name]:.4f} +- {ref[name + '_stderr']:.4f} (stored {fl.reference}, "
-             f"literature {fl.literature}; {t_total:g} time units, {time.perf_counter() - t0:.0f} s)")
+             f"literature {fl.literature}; {plan[name][0]:g} time units; {time.perf_counter() - t0:.0f} s so far)")
+    if henon is not None:
+        ref["henon"] = henon.result().exponent
     return ref
 
 
@@ -77,25 +92,51 @@ def references(t_scale: float = 1.0, batches: int = 8, only=None) -> dict:
 RECORD_GAP = 37.0
 
 
-def _series(system: str, seed: int, component: int = 0, n: int | None = None):
-    """Record ``seed`` of a system: (x, dt). Maps: other initial conditions. Flows: disjoint
-    stretches of one trajectory, ``RECORD_GAP`` time units apart (several Lyapunov times, so
-    the records are as good as independent). Until 2026-12-16 the flow records started 37 time
-    units apart, so at dt = 0.1 (records of 500 time units) the five overlapped: one
-    trajectory of 650 time units, and their scatter was no scatter between records."""
+def _record(system: str, seed: int, n: int | None = None):
+    """Record ``seed`` of a system (a future of the array; all state components for a flow).
+    Maps: other initial conditions. Flows: disjoint stretches of one trajectory,
+    ``RECORD_GAP`` time units apart (several Lyapunov times, so the records are as good as
+    independent). Until 2026-12-16 the flow records started 37 time units apart, so at dt = 0.1
+    (records of 500 time units) the five overlapped: one trajectory of 650 time units, and
+    their scatter was no scatter between records."""
     n = n or (500 if system in ("logistic", "henon") else 5000)
     if system == "logistic":
-        return ts.logistic_series(n, x0=0.1013 + 0.0371 * seed), 1.0
+        return _submit(ts.logistic_series, n, x0=0.1013 + 0.0371 * seed)
     if system == "henon":
-        return ts.henon_series(n, x0=(0.1 + 0.02 * seed, 0.1)), 1.0
+        return _submit(ts.henon_series, n, x0=(0.1 + 0.02 * seed, 0.1))
     fl = ts.FLOWS[system]
-    x = ts.flow_series(system, n, transient=fl.transient + seed * (n * fl.dt + RECORD_GAP), full=True)
-    return x[:, component], fl.dt
+    return _submit(ts.flow_series, system, n, transient=fl.transient + seed * (n * fl.dt + RECORD_GAP), full=True)
+
+
+_RECORDS: dict = {}
+
+
+def _series(system: str, seed: int, component: int = 0):
+    """Record ``seed`` of a system, the observed component: (x, dt)."""
+    if (system, seed) not in _RECORDS:
+        _RECORDS[system, seed] = _record(system, seed)
+    x = _RECORDS[system, seed].result()
+    if system in ("logistic", "henon"):
+        return x, 1.0
+    return x[:, component], ts.FLOWS[system].dt
+
+
+def prefetch_records(systems, n_real: int) -> None:
+    """Start every record's integration on the executor (they are cached for the tables)."""
+    for system in systems:
+        for s in range(n_real):
+            if (system, s) not in _RECORDS:
+                _RECORDS[system, s] = _record(system, s)
 
 
 def _estimate(x, dt, noise, rng, **kw):
+    """A future of (mle, verdict, mle_jacobian) of one record (the noise is drawn here, in order)."""
     if noise:
         x = x + noise * x.std() * rng.standard_normal(x.size)
+    return _submit(_estimate_one, x, dt, **kw)
+
+
+def _estimate_one(x, dt, **kw):
     r = lyapunov_rosenstein(x, dt, jacobian=True, **kw)
     return r.mle, r.exponential_divergence, r.mle_jacobian
 
@@ -110,7 +151,7 @@ def chaotic_rows(ref: dict, n_real: int, systems=None, components=(0,), noises=N
                  **kw) -> list[dict]:
     """Rows of the table; ``options=True``: with the noise option that applies to the system
     (``NOISE_OPTIONS``)."""
-    rows = []
+    pending = []
     systems = [*MAPS, *ts.FLOWS] if systems is None else systems
     for system in systems:
         kind = "map" if system in MAPS else "flow"
@@ -119,18 +160,21 @@ def chaotic_rows(ref: dict, n_real: int, systems=None, components=(0,), noises=N
             recs = [_series(system, s, comp) for s in range(n_real)]
             for noise in noises:
                 rng = np.random.default_rng(1000 + int(noise * 1000))
-                est = [_estimate(x, dt, noise, rng, **kw_s) for x, dt in recs]
-                mle = np.array([e[0] for e in est])
-                jac = np.array([e[2] for e in est])
-                rows.append({"system": system, "component": "xyzw"[comp], "noise": noise,
-                             "kind": "noisy" if noise else kind, "ref": ref[system],
-                             "ref_se": ref.get(system + "_stderr"),
-                             "mean": float(mle.mean()), "sd": float(mle.std(ddof=1)) if mle.size > 1 else 0.0,
-                             "first": float(mle[0]), "diverging": int(sum(e[1] for e in est)),
-                             "n": len(est), "N": recs[0][0].size, "dt": recs[0][1],
-                             "jac_mean": float(jac.mean()), "jac_sd": float(jac.std(ddof=1)) if jac.size > 1 else 0.0})
-                _say(f"{system} {rows[-1]['component']} noise {noise:.0%}: mean {rows[-1]['mean']:.4f} "
-                     f"(ref {ref[system]:.4f}, {rows[-1]['mean'] / ref[system] - 1:+.1%})")
+                pending.append((system, kind, comp, noise, recs, [_estimate(x, dt, noise, rng, **kw_s) for x, dt in recs]))
+    rows = []
+    for system, kind, comp, noise, recs, futures in pending:
+        est = [f.result() for f in futures]
+        mle = np.array([e[0] for e in est])
+        jac = np.array([e[2] for e in est])
+        rows.append({"system": system, "component": "xyzw"[comp], "noise": noise,
+                     "kind": "noisy" if noise else kind, "ref": ref[system],
+                     "ref_se": ref.get(system + "_stderr"),
+                     "mean": float(mle.mean()), "sd": float(mle.std(ddof=1)) if mle.size > 1 else 0.0,
+                     "first": float(mle[0]), "diverging": int(sum(e[1] for e in est)),
+                     "n": len(est), "N": recs[0][0].size, "dt": recs[0][1],
+                     "jac_mean": float(jac.mean()), "jac_sd": float(jac.std(ddof=1)) if jac.size > 1 else 0.0})
+        _say(f"{system} {rows[-1]['component']} noise {noise:.0%}: mean {rows[-1]['mean']:.4f} "
+             f"(ref {ref[system]:.4f}, {rows[-1]['mean'] / ref[system] - 1:+.1%})")
     return rows
 
 
@@ -249,6 +293,7 @@ def main(argv=None):
     ap.add_argument("--realisations", type=int, default=5)
     ap.add_argument("--write-docs", action="store_true")
     ap.add_argument("--fast", action="store_true", help="shorter references and 3 realisations (a look, not the docs)")
+    ap.add_argument("--jobs", type=int, default=1, help="local worker processes (default 1: this process)")
     ap.add_argument("--systems", help="comma-separated systems (logistic, henon, " + ", ".join(ts.FLOWS)
                     + "): only their rows, for exploring (not with --write-docs)")
     args = ap.parse_args(argv)
@@ -260,7 +305,10 @@ def main(argv=None):
         if bad or args.write_docs:
             raise SystemExit(f"--systems: unknown {bad}" if bad else "--systems gives part of the table; "
                              "--write-docs needs all of it")
+    global _EX
+    _EX = make_executor(args.jobs)
     t0 = time.perf_counter()
+    prefetch_records(systems or [*MAPS, *ts.FLOWS], n_real)
     ref = references(0.3 if args.fast else 1.0, only=systems)
     flows = [s for s in (systems or ts.FLOWS) if s in ts.FLOWS]
     rows = chaotic_rows(ref, n_real, systems=systems)
@@ -272,12 +320,14 @@ def main(argv=None):
         if (systems is None or flows) else []
     table = format_tables(rows, held, regular_rows(), transverse, with_options)
     header = (f"Generated by `python benchmarks/accuracy_lyapunov.py --write-docs` "
-              f"({n_real} records per row, {time.perf_counter() - t0:.0f} s).")
+              f"({n_real} records per row, {args.jobs} process{'es' if args.jobs > 1 else ''}, "
+              f"{time.perf_counter() - t0:.0f} s).")
     print(header)
     print()
     print(table)
     if args.write_docs:
         write_docs(table, header)
+    _EX.close()
 
 
 if __name__ == "__main__":

@@ -60,7 +60,10 @@ def test_spiral_and_hyperchaotic_flows_within_15_percent_mean_of_records(series,
     """A spiral-type flow (Sprott's jerk flow) and a hyperchaotic one (Rössler 1979), x observed,
     N = 5000 at dt = 0.1: the mean of five shipped records within 15 % of the QR exponent from
     the equations. One record scatters by 15 % (Sprott) and 5 % (hyperchaotic) standard
-    deviation (benchmarks/accuracy_lyapunov.py), so a single record would pass or fail by luck.
+    deviation, so a single record would pass or fail by luck. These five records overlap (their
+    starts are 37 time units apart, their length 500), so they scatter less than independent
+    records do: on disjoint stretches one record scatters by about 12 % on both flows
+    (benchmarks/accuracy_lyapunov.py).
     (Rössler's own spiral is biased low by 18 % at c = 5.7 at this length: docs/analysis.md.)"""
     recs = [series(f"{name}_x")] + [series(f"{name}_x_{s}") for s in range(1, 5)]
     est = [lyapunov_rosenstein(x, 0.1) for x in recs]

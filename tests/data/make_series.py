@@ -38,7 +38,9 @@ def build() -> dict[str, np.ndarray]:
     out["lorenz_x_20000"] = ts.lorenz_series(20000, 0.01)
     out["lorenz_x_2048_dt002"] = ts.lorenz_series(2048, 0.02)
     # spiral-type and hyperchaotic flows at their usual sampling (N = 5000); five records each
-    # (the transient lengthened by 37 time units per record, as benchmarks/accuracy_lyapunov.py)
+    # (the transient lengthened by 37 time units per record, as benchmarks/accuracy_lyapunov.py did
+    # until 2026-12-16: at dt = 0.1 these 500-unit records overlap, stretches of one trajectory of
+    # 650 time units; the benchmark now uses disjoint stretches, the shipped bytes stay as they are)
     for name in ("rossler_classic", "sprott_jerk", "rossler_hyper"):
         out[f"{name}_x"] = ts.flow_series(name, 5000)
     for name in ("sprott_jerk", "rossler_hyper"):
