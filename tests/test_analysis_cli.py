@@ -138,3 +138,11 @@ def test_lyapunov_denoise_option(files, capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["parameters"]["denoise"] == 0.05 and out["parameters"]["noise_level"] == [0.05]
     assert any("Schreiber" in n for n in out["notes"])
+
+
+def test_lyapunov_jacobian_option(files, capsys):
+    assert main(["lyapunov", f"{files}/henon.npy", "--dt", "1", "--jacobian"]) == 0
+    assert "local-Jacobian cross-check:" in capsys.readouterr().out
+    assert main(["lyapunov", f"{files}/henon.npy", "--dt", "1", "--jacobian", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["mle_jacobian"] > 0 and out["parameters"]["jacobian_step"] == 1

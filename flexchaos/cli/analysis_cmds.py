@@ -26,6 +26,9 @@ def register(subparsers) -> None:
                         "with the noise level estimated from the data; maps, i.e. a mean period below 15 "
                         "samples) or the noise level as a fraction of the standard deviation (0 < level < 1); "
                         "default off")
+    p.add_argument("--jacobian", action="store_true",
+                   help="also the exponent from local linear maps on the same embedding (Sano & Sawada), "
+                        "a cross-check: positive on some regular signals too, so not a test for chaos")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_lyapunov)
 
@@ -71,7 +74,7 @@ def _lyapunov(args) -> int:
     x, name, _ = read_series(args.series, args.column)
     try:
         res = lyapunov_rosenstein(x, args.dt, delay=args.delay, dim=args.dim, max_steps=args.max_steps,
-                                  prefilter=pre, denoise=den)
+                                  prefilter=pre, denoise=den, jacobian=args.jacobian)
     except InputError as exc:
         raise InputError(f"{args.series}: column {name!r}: {exc}") from None
     if args.json:
@@ -85,6 +88,8 @@ def _lyapunov(args) -> int:
         print(f"  delay {res.delay} samples, dimension {res.embedding_dimension}, mean period "
               f"{res.mean_period:.4g} s, fit {res.fit_range[0]:.4g}-{res.fit_range[1]:.4g} s, "
               f"R^2 {res.r2:.3f}, rise {res.divergence_rise:.2f} e-folds, {res.n_points} points")
+        if args.jacobian:
+            print(f"  local-Jacobian cross-check: {res.mle_jacobian:.4g} 1/s (a second number, not a test for chaos)")
         for note in res.notes:
             print(f"  note: {note}")
     return 0
