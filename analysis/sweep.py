@@ -22,6 +22,7 @@ from __future__ import annotations
 import functools
 import json
 import sys
+import time
 import traceback
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -125,12 +126,23 @@ class FailedPoint:
                 "traceback": self.traceback}
 
 
+_STARTED = False   # has this worker process run a point yet?
+
+
 def _run_point(func, params, seed, index):
-    """Top-level (picklable) worker: returns ("ok", result) or ("failed", message, traceback)."""
+    """Top-level (picklable) worker: returns ("ok", result, cpu_s) or ("failed", message,
+    traceback, cpu_s); cpu_s is the worker's CPU time for the point (``time.process_time``), and
+    for the first point of a worker process its start-up too (the imports, since the process began)."""
+    global _STARTED
+    import multiprocessing as mp
+    c0 = time.process_time()
+    start = 0.0 if _STARTED or mp.parent_process() is None else c0
+    _STARTED = True
     try:
-        return ("ok", func(params, seed))
+        return ("ok", func(params, seed), time.process_time() - c0 + start)
     except Exception as exc:   # a failed point is a result, not a crash
-        return ("failed", f"{type(exc).__name__}: {exc}", traceback.format_exc(limit=5))
+        return ("failed", f"{type(exc).__name__}: {exc}", traceback.format_exc(limit=5),
+                time.process_time() - c0 + start)
 
 
 def point_seeds(seed: int, n: int) -> list[int]:
@@ -164,6 +176,8 @@ def _write_point(out: Path, i: int, params: dict, seed: int, outcome):
         rec = {"status": "failed", "index": i, "params": params, "seed": seed, "error": outcome[1],
                "traceback": outcome[2]}
     _atomic_write_bytes(_point_path(out, i), json.dumps(rec).encode())
+    # the point's cost beside it, not in it: results are byte-identical between runs, timings are not
+    _atomic_write_bytes(_point_path(out, i, "cpu"), f"{float(outcome[-1]):.6f}\n".encode())
 
 
 def _read_point(out: Path, i: int, params=None, seed=None):
@@ -192,6 +206,20 @@ def _read_point(out: Path, i: int, params=None, seed=None):
         except Exception:
             return None
     return rec["result"] if "result" in rec else None
+
+
+def sweep_cpu(out_dir) -> list[float]:
+    """The CPU seconds each point of the sweep folder ``out_dir`` took where it was computed
+    (``time.process_time`` in its worker, ``point_NNNNN.cpu`` beside the point's record), in point
+    order; points without one are left out. What a sweep costs, whatever ran it: a pool, dask, or
+    this process."""
+    cpu = []
+    for p in sorted(Path(out_dir).glob("point_*.cpu")):
+        try:
+            cpu.append(float(p.read_text()))
+        except (OSError, ValueError):
+            continue
+    return cpu
 
 
 def _difference(old, new) -> str:

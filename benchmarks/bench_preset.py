@@ -1,136 +1,95 @@
-"""Benchmark: the projected cost of ``flexchaos report --preset paper`` on the full grids for every
-backend (issue 14, goal 4: at most 10 minutes on 2 cores, the Floquet map included).
+"""Benchmark: what ``flexchaos report --preset paper --jobs 2`` costs, every backend on the same
+grids (issue 14, goal 4: at most 10 minutes on 2 cores, the Floquet map included).
 
-Running the preset itself costs hours on this machine, so the projection is built from measured
-CPU seconds per unit of work (this process, warm, on the paper robot):
+It runs the preset (or reads the ``summary.json`` of a run, ``--summary``) and prints the cost the
+report measured of itself (``summary["cost"]``, ``cpu_s_parts``, ``cpu_s_workers``): the CPU
+seconds of every part in the report's process, those of the sweep points in their worker
+processes (each worker's start-up counted with its first point), and from them the wall time on
+2 idle cores (the parts in order; a part's sweep points spread over both cores, never shorter than
+its largest point). CPU time rather than wall time, because the machine this runs on is shared:
+the measured wall time and the load average are printed beside it.
 
-* each backend's marginal CPU seconds per simulated second at dt = 0.01 s (two run lengths,
-  the difference cancels the per-run costs), at the paper's ω and at the slowest excitation of
-  the bifurcation sweep, and its per-run cost (the intercept);
-* one ``modes()`` call (the f1-along-the-trajectory sweep), the Rosenstein estimates of one
-  exponent-sweep point (backend-independent: the same number of samples), and for fe one point of
-  the stability map (``largest_exponent``, exact monodromy).
-
-The counts come from ``PRESETS["paper"]`` with the fe grids for every backend (its
-``other_sweeps`` ignored) and ``verdict.SETTINGS["paper"]``. The main run's serial parts are
-counted in simulated seconds (response, Benettin, Floquet by finite differences; fe's 0-1 run);
-the analysis of the main run (surrogates, Rosenstein sensitivity, figures) is not counted.
-Projected wall time on 2 idle cores: the serial parts plus half of the sweeps (``--jobs 2``).
-BLAS runs on one thread (``OPENBLAS_NUM_THREADS=1`` unless set), as it should per sweep worker.
-``python bench_preset.py [backends]``."""
+``python benchmarks/bench_preset.py [--preset paper] [--backends fe,exudyn,mujoco] [--out DIR]``
+``python benchmarks/bench_preset.py --summary out/report/summary.json``"""
 
 from __future__ import annotations
 
+import argparse
+import json
 import os
+import re
 import sys
-import time
+import tempfile
+from collections import defaultdict
+from pathlib import Path
 
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")     # one BLAS thread per worker (docs/performance.md)
-
-import numpy as np  # noqa: E402
-
-from flexchaos import backends  # noqa: E402
-from flexchaos.validation.report import MIN_PERIODS, PRESETS  # noqa: E402
-from flexchaos.validation.verdict import SETTINGS  # noqa: E402
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")     # one BLAS thread per process (docs/performance.md)
 
 GOAL_S = 600.0
+DOCS = Path(__file__).resolve().parents[1] / "docs" / "performance.md"
+BEGIN, END = "<!-- preset-cost:begin -->", "<!-- preset-cost:end -->"
 
 
-def _cpu(f):
-    c = time.process_time()
-    out = f()
-    return time.process_time() - c, out
+def table(S: dict) -> tuple[float, str]:
+    """(projected wall seconds on 2 idle cores, the table as Markdown lines)."""
+    from flexchaos.validation.report import cost_projection
+    c = cost_projection(S, cores=2, inline=S.get("jobs", 2) == 1)
+    groups: dict = defaultdict(lambda: [0.0, 0.0, 0.0])
+    for part, v in c["parts"].items():
+        g = groups[part.split(":")[0] if ":" in part else "common (linkage, animation, figures, imports)"]
+        g[0] += v["cpu_s"]
+        g[1] += v["worker_cpu_s"]
+        g[2] += v["projected_s"]
+    lines = []
+    print = lines.append                 # noqa: A001 (the table is printed and may go into the docs)
+    print(f"preset {S.get('preset')}, backends {', '.join(S.get('backends', {}))}: measured wall {S['wall_s']:.0f} s "
+          f"on this machine (load average then: {S.get('load_average', 'not recorded')})")
+    print("")
+    print(f"| part of the report | CPU s (report process) | CPU s (sweep workers) | on 2 idle cores [s] |")
+    print("|---|---|---|---|")
+    for who, (a, b, p) in sorted(groups.items(), key=lambda kv: -kv[1][2]):
+        print(f"| {who} | {a:.0f} | {b:.0f} | {p:.0f} |")
+    print(f"| **total** | {c['cpu_s_this_process']:.0f} | {c['cpu_s_sweep_workers']:.0f} | "
+          f"**{c['projected_wall_s']:.0f} s = {c['projected_wall_s'] / 60:.1f} min** |")
+    print("")
+    print(f"The last column runs the sweeps after the serial parts (an upper bound). With the sweeps "
+          f"started early beside the main runs (`--jobs 2`, validation/prefetch.py) and packed perfectly, "
+          f"the wall time would be {c['projected_wall_s_overlapped']:.0f} s "
+          f"({c['projected_wall_s_overlapped'] / 60:.1f} min, a lower bound).")
+    print("")
+    print("Largest parts on 2 idle cores: " + "; ".join(f"{k} {v:.0f} s" for k, v in c["largest_parts"]))
+    ok = c["projected_wall_s"] <= GOAL_S      # the upper bound
+    print("")
+    print(f"Goal <= {GOAL_S / 60:.0f} min on 2 cores: **{'met' if ok else 'NOT met'}**.")
+    return c["projected_wall_s"], "\n".join(lines)
 
 
-def rates(sim, omega, t1, t2):
-    """(marginal CPU s per simulated s, per-run CPU s) at ``omega`` from runs of t1 and t2 s."""
-    sim.simulate(omega=omega, t_end=1.0)                       # phase table, delivered damping at this pose
-    c1, _ = _cpu(lambda: sim.simulate(omega=omega, t_end=t1))
-    c2, _ = _cpu(lambda: sim.simulate(omega=omega, t_end=t2))
-    marginal = (c2 - c1) / (t2 - t1)
-    return marginal, max(c1 - marginal * t1, 0.0)
-
-
-def main(names=None):
-    P = PRESETS["paper"]
-    V = SETTINGS["paper"]
-    names = names or [b for b in ("fe", "exudyn", "mujoco") if b in backends.names()]
-    fe = backends.create("fe", "controllable_robot")
-    fe.simulate(t_end=1.0)
-    ds = fe.simulate(t_end=P.t_end).sel(time=slice(P.t_transient, None))
-    from flexchaos.analysis.indicators import rosenstein_sets     # the sweep tasks' indicator loop
-    c_ros, _ = _cpu(lambda: rosenstein_sets(ds))
-    n_ros = ds.time.size
-    f_slow = min(P.bif_freqs)
-    # the work of each sweep: label -> runs as (ω, simulated seconds, seconds after the transient for Rosenstein)
-    w_paper = fe.model.trajectory.omega
-    sweeps = {
-        "exponents vs R": [(w_paper, P.t_end, P.t_end - P.t_transient)] * len(P.radii),
-        "exponents vs ω": [(w, max(P.t_end, P.t_transient + MIN_PERIODS * 2 * np.pi / w),
-                            max(P.t_end, P.t_transient + MIN_PERIODS * 2 * np.pi / w) - P.t_transient)
-                           for w in P.omegas],
-        "bifurcation": [(2 * np.pi * f, P.bif_periods / f, 0.0) for f in P.bif_freqs],
-    }
-    o = V["other"]
-    period = 2 * np.pi / w_paper
-    total_wall = 0.0
-    print(f"paper preset, full grids: {len(P.radii)} radii, {len(P.omegas)} ω, {len(P.bif_freqs)} excitation "
-          f"frequencies ({P.bif_periods} periods each), f1 at {P.n_poses} poses per radius; CPU seconds measured "
-          f"here, projected for 2 idle cores")
-    print(f"  Rosenstein (4 estimates, {n_ros} samples): {c_ros:.2f} s CPU per exponent point (scaled with the samples)")
-    for name in names:
-        sim = fe if name == "fe" else backends.create(name, "controllable_robot")
-        t1, t2 = (20.0, 100.0) if name == "fe" else (4.0, 12.0)
-        r_fast, c_run = rates(sim, w_paper, t1, t2)
-        r_slow, _ = rates(sim, 2 * np.pi * f_slow, t1, t2)
-        sim.modes(n=1)
-        c_modes, _ = _cpu(lambda: sim.modes([0.0, 1.3, -0.5, 0.0, 0.0], n=1))
-
-        def cost(omega, t_sim):         # per-run CPU: the slow rate below the paper's ω, else the fast one
-            return c_run + t_sim * (r_slow if omega < 0.5 * w_paper else r_fast)
-        parts = {"f1 vs R (modes)": len(P.radii) * P.n_poses * c_modes}
-        sim_s = {}
-        for label, runs in sweeps.items():
-            parts[label] = sum(cost(w, t) + c_ros * (n / 0.01 + 1) / n_ros * (n > 0) for w, t, n in runs)
-            sim_s[label] = sum(t for _, t, _ in runs)
-        serial = {"response": cost(w_paper, P.t_end)}
-        b = P.benettin.get(name, P.benettin["other"])
-        step_factor = 0.01 / b["dt"] if b["dt"] else 1.0     # fe's Benettin runs at dt = 1e-3
-        serial["Benettin (2 trajectories)"] = 2 * (b["t_transient"] + b["t_total"]) * r_fast * step_factor
-        if name == "fe":
-            from flexchaos.backends.fe.floquet import largest_exponent
-            from flexchaos.validation.stability import map_grid
-            largest_exponent(sim, radius=0.05, omega=w_paper)
-            # CPU = a + b (warm-up + one period) [simulated s], from a fast and a slow point of the grid
-            span = [(2.0 + 2 * np.pi / w, _cpu(lambda w=w: largest_exponent(sim, radius=0.07, omega=w))[0])
-                    for w in (60.0, 1.0)]
-            b_fl = (span[1][1] - span[0][1]) / (span[1][0] - span[0][0])
-            a_fl = span[0][1] - b_fl * span[0][0]
-            m = V["map"]
-            radii, omegas = map_grid(m["n_radii"], m["n_omegas"], w_range=m["w_range"])
-            parts["stability map (Floquet)"] = radii.size * sum(a_fl + b_fl * (2.0 + 2 * np.pi / w) for w in omegas)
-            sim_s["stability map (Floquet)"] = radii.size * sum(2.0 + 2 * np.pi / w for w in omegas)
-            serial["Floquet (exact)"] = a_fl + b_fl * (2.0 + period)
-            serial["0-1 run"] = cost(w_paper, P.t_transient + (P.zero_one_periods + 1) * period)
-        else:
-            serial["Floquet (finite differences)"] = (o["t_transient"] + o["n_iter"] * (o["n_dirs"] + 1) * period) * r_fast
-        sweep_cpu, serial_cpu = sum(parts.values()), sum(serial.values())
-        wall = serial_cpu + sweep_cpu / 2
-        total_wall += wall
-        print(f"{name}: {r_fast * 1e3:.2f} ms CPU per simulated second at ω = {w_paper:.4g} rad/s, "
-              f"{r_slow * 1e3:.2f} at {2 * np.pi * f_slow:.3g} rad/s; {c_run:.2f} s per run; modes() {c_modes:.3f} s")
-        for label, c in parts.items():
-            extra = f" ({sim_s[label]:,.0f} s simulated)" if label in sim_s else ""
-            print(f"  sweep {label:28} {c:9.1f} s CPU{extra}")
-        for label, c in serial.items():
-            print(f"  main  {label:28} {c:9.1f} s CPU")
-        print(f"  {name} total {serial_cpu + sweep_cpu:,.0f} s CPU; on 2 idle cores {wall:,.0f} s "
-              f"({wall / 60:.1f} min)")
-    print(f"projected wall time of the preset on 2 idle cores: {total_wall:,.0f} s = {total_wall / 60:.1f} min "
-          f"(goal <= {GOAL_S / 60:.0f} min: {'met' if total_wall <= GOAL_S else 'NOT met'}); main-run analysis "
-          f"(surrogates, sensitivity, figures) not counted")
-    return total_wall
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--summary", help="read this summary.json instead of running the preset")
+    ap.add_argument("--preset", default="paper")
+    ap.add_argument("--backends", default="fe,exudyn,mujoco")
+    ap.add_argument("--out", help="report folder (default: a temporary one)")
+    ap.add_argument("--write-docs", action="store_true", help="write the table into docs/performance.md")
+    a = ap.parse_args(argv)
+    if a.summary:
+        with open(a.summary) as fh:
+            S = json.load(fh)
+    else:
+        from flexchaos.validation.report import run_report
+        out = a.out or tempfile.mkdtemp(prefix="bench_preset_")
+        S = run_report("controllable_robot", backends=tuple(a.backends.split(",")), preset=a.preset, out=out, jobs=2)
+    wall, text = table(S)
+    sys.stdout.write(text + "\n")
+    if a.write_docs:
+        doc = DOCS.read_text()
+        if BEGIN not in doc:
+            raise SystemExit(f"{DOCS}: no {BEGIN} ... {END} markers to write between")
+        block = f"{BEGIN}\nGenerated by `python benchmarks/bench_preset.py --write-docs`:\n\n{text}\n{END}"
+        DOCS.write_text(re.sub(re.escape(BEGIN) + ".*?" + re.escape(END), lambda _: block, doc, flags=re.S))
+        sys.stdout.write(f"wrote the table into {DOCS}\n")
+    return wall
 
 
 if __name__ == "__main__":
-    main(sys.argv[1].split(",") if len(sys.argv) > 1 else None)
+    main(sys.argv[1:])

@@ -147,3 +147,14 @@ def test_bifurcation_of_a_linear_forced_oscillator_is_one_point_per_value(tmp_pa
         assert len(p) >= 3 and np.ptp(p) < 1e-3
     xs, ys = bif.flat()
     assert xs.size == ys.size == sum(len(p) for p in bif.points)
+
+
+def test_each_point_records_the_cpu_seconds_it_took(tmp_path):
+    from flexchaos.analysis.sweep import sweep_cpu
+    run_sweep(demo_point, PARAMS[:3], tmp_path / "a", jobs=1, seed=5, progress=False)
+    run_sweep(demo_point, PARAMS[:3], tmp_path / "b", jobs=2, seed=5, progress=False)
+    inline, pooled = sweep_cpu(tmp_path / "a"), sweep_cpu(tmp_path / "b")
+    assert len(inline) == len(pooled) == 3 and all(c >= 0 for c in inline + pooled)
+    # in a worker process the first point of each worker carries the worker's start-up (its imports)
+    assert max(pooled) > max(inline)
+    assert sweep_cpu(tmp_path / "nothing") == []

@@ -58,8 +58,8 @@ def page(tmp_path_factory):
     from flexchaos.validation import report as rep
     out = tmp_path_factory.mktemp("report")
     rep.PRESETS["_browser"] = rep.Preset(
-        t_end=4.0, t_transient=1.0, radii=(0.05,), omegas=(1.5708,), n_poses=2, bif_freqs=(0.16,), bif_periods=2,
-        bif_transient_periods=1, benettin={"fe": {"dt": 1e-3, "t_transient": 0.5, "t_total": 1.0, "renorm_interval": 0.5},
+        t_end=4.0, t_transient=1.0, radii=(0.05,), omegas=(1.5708,), n_poses=2, bif_freqs=(0.16,), bif_samples=1,
+        benettin={"fe": {"dt": 1e-3, "t_transient": 0.5, "t_total": 1.0, "renorm_interval": 0.5},
                                            "other": {"dt": None, "t_transient": 0.5, "t_total": 1.0,
                                                      "renorm_interval": 0.5}},
         n_surrogates=9)

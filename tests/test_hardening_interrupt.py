@@ -48,19 +48,24 @@ def reference(tmp_path_factory):
 
 def _points(out):
     return {p.relative_to(out): (p.stat().st_mtime_ns, p.read_bytes())
-            for p in sorted((Path(out) / "sweeps").rglob("point_*"))}
+            for p in sorted((Path(out) / "sweeps").rglob("point_*")) if p.suffix != ".cpu"}   # .cpu: its cost
+
+
+def _timing(key: str) -> bool:
+    """A summary key that records how long something took or how loaded the machine was."""
+    return "wall" in key or key.startswith("cpu_s") or key in ("cost", "load_average")
 
 
 def _strip_walls(o):
     if isinstance(o, dict):
-        return {k: _strip_walls(v) for k, v in o.items() if "wall" not in k}
+        return {k: _strip_walls(v) for k, v in o.items() if not _timing(k)}
     if isinstance(o, list):
         return [_strip_walls(v) for v in o]
     return o
 
 
 def assert_same_outputs(a: Path, b: Path):
-    """Everything the report computes is byte-identical; summary.json apart from wall times."""
+    """Everything the report computes is byte-identical; summary.json apart from its timings."""
     sa = _strip_walls(json.loads((a / "summary.json").read_text()))
     sb = _strip_walls(json.loads((b / "summary.json").read_text()))
     assert sa == sb

@@ -187,8 +187,8 @@ def test_report_with_a_diverging_backend_reports_it_and_keeps_the_others(tmp_pat
 
     monkeypatch.setattr(rep, "create", create)
     monkeypatch.setattr(rep, "PRESETS", {**rep.PRESETS, "tiny": rep.Preset(
-        t_end=4.0, t_transient=1.0, radii=(0.05,), omegas=(1.5708,), n_poses=2, bif_freqs=(0.16,), bif_periods=2,
-        bif_transient_periods=1, benettin={"fe": {"dt": 1e-3, "t_transient": 0.5, "t_total": 1.0, "renorm_interval": 0.5},
+        t_end=4.0, t_transient=1.0, radii=(0.05,), omegas=(1.5708,), n_poses=2, bif_freqs=(0.16,), bif_samples=1,
+        benettin={"fe": {"dt": 1e-3, "t_transient": 0.5, "t_total": 1.0, "renorm_interval": 0.5},
                                            "other": {"dt": None, "t_transient": 0.5, "t_total": 1.0,
                                                      "renorm_interval": 0.5}},
         n_surrogates=9)})
@@ -220,8 +220,8 @@ def test_report_with_a_diverging_sweep_point_shows_a_gap_and_the_reason(tmp_path
 
     monkeypatch.setattr(tasks, "chaos_indicators", chaos)
     monkeypatch.setattr(rep, "PRESETS", {**rep.PRESETS, "tiny": rep.Preset(
-        t_end=4.0, t_transient=1.0, radii=(0.05, 0.06), omegas=(1.5708,), n_poses=2, bif_freqs=(0.16,), bif_periods=2,
-        bif_transient_periods=1, benettin={"fe": {"dt": 1e-3, "t_transient": 0.5, "t_total": 1.0, "renorm_interval": 0.5},
+        t_end=4.0, t_transient=1.0, radii=(0.05, 0.06), omegas=(1.5708,), n_poses=2, bif_freqs=(0.16,), bif_samples=1,
+        benettin={"fe": {"dt": 1e-3, "t_transient": 0.5, "t_total": 1.0, "renorm_interval": 0.5},
                                            "other": {"dt": None, "t_transient": 0.5, "t_total": 1.0,
                                                      "renorm_interval": 0.5}},
         n_surrogates=9)})

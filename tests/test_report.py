@@ -42,6 +42,15 @@ def test_summary_has_the_headline_numbers(report):
         assert set(c) >= {"name", "backend", "value", "reference", "tolerance", "passed"}
 
 
+def test_summary_records_what_the_report_cost(report):
+    out, S = report
+    assert S["jobs"] == 1 and len(S["load_average"]) == 3
+    assert S["cpu_s_workers"]["fe: exponents vs R"][2] == 2      # two radii in the smoke preset
+    c = S["cost"]
+    assert 0 < c["cpu_s_this_process"] <= S["cpu_s_process"] and c["projected_wall_s"] > c["cpu_s_this_process"]
+    assert c["largest_parts"] and all(v["projected_s"] >= 0 for v in c["parts"].values())
+
+
 def test_outputs_written(report):
     out, S = report
     for f in ("index.html", "report.md", "summary.json", "fe_response.nc", "fe_modes.nc"):
@@ -255,3 +264,120 @@ def test_report_has_the_assumptions_table_and_fig5_over_a_fixed_window(report):
     assert "How much the conclusions depend on what the paper leaves out (fe)" in md
     assert "Fig. 5 over a fixed time window (fe)" in md and "The paper's f1 falls with R" in md
     assert (out / "figures" / "fig5_window_fe.png").is_file()
+
+
+def _tiny_preset(rep):
+    return rep.Preset(t_end=4.0, t_transient=1.0, radii=(0.05, 0.06), omegas=(1.5708,), n_poses=2, bif_freqs=(0.16,),
+                      bif_samples=2, n_surrogates=9,
+                      benettin={k: {"dt": dt, "t_transient": 0.5, "t_total": 1.0, "renorm_interval": 0.5}
+                                for k, dt in (("fe", 1e-3), ("other", None))})
+
+
+def _results_only(S):
+    """summary.json without what depends on when and how it ran (times, costs, load, jobs)."""
+    drop = {"wall_s_parts", "cpu_s_parts", "cpu_s_workers", "wall_s", "cost", "cpu_s_process", "jobs",
+            "load_average", "provenance"}
+    if isinstance(S, dict):
+        return {k: _results_only(v) for k, v in S.items() if k not in drop and "wall_s" not in k}
+    if isinstance(S, list):
+        return [_results_only(v) for v in S]
+    return S
+
+
+def _close(a, b, path=""):
+    """Equal, floats to 1e-9 relative (the sweep points ran in worker processes in one report
+    and in this process in the other: BLAS may sum in another order)."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        assert set(a) == set(b), f"{path}: keys {set(a) ^ set(b)}"
+        for k in a:
+            _close(a[k], b[k], f"{path}/{k}")
+    elif isinstance(a, list) and isinstance(b, list):
+        assert len(a) == len(b), path
+        for i, (u, v) in enumerate(zip(a, b)):
+            _close(u, v, f"{path}[{i}]")
+    elif isinstance(a, float) and isinstance(b, float):
+        assert a == pytest.approx(b, rel=1e-9, abs=1e-300), path
+    else:
+        assert a == b, path
+
+
+@pytest.mark.slow
+def test_background_sweeps_give_the_serial_report_and_its_cost(tmp_path, monkeypatch):
+    """With --jobs 2 the sweeps run in a background process beside the main runs
+    (validation/prefetch.py); the report reads their points from disk: the same results as a
+    serial report, and the sweep workers' CPU seconds in the cost."""
+    from flexchaos.validation import report as rep
+    monkeypatch.setitem(rep.PRESETS, "tiny", _tiny_preset(rep))
+    S1 = run_report("controllable_robot", backends=("fe",), preset="tiny", out=tmp_path / "serial")
+    S2 = run_report("controllable_robot", backends=("fe",), preset="tiny", out=tmp_path / "background", jobs=2)
+    _close(_results_only(S1), _results_only(S2))
+    assert S2["jobs"] == 2 and S1["jobs"] == 1
+    w = S2["cpu_s_workers"]
+    assert w["fe: exponents vs R"][2] == 2 and w["fe: bifurcation over the excitation frequency"][2] == 1
+    assert all(v[0] > 0 and v[1] <= v[0] for v in w.values())
+    for S in (S1, S2):
+        c = S["cost"]
+        assert c["projected_wall_s_overlapped"] <= c["projected_wall_s"]
+        assert c["projected_wall_s"] >= c["cpu_s_this_process"] > 0
+    # serial: the points ran in the report's own process, whose CPU time is not counted twice
+    assert S1["cost"]["cpu_s_this_process"] <= S1["cpu_s_process"] - S1["cost"]["cpu_s_sweep_workers"] + 1e-6
+    assert not list((tmp_path / "background").rglob("*.part"))
+
+
+def test_cost_projection_spreads_sweep_points_over_the_cores():
+    from flexchaos.validation.report import cost_projection
+    S = {"cpu_s_parts": {"a": 10.0, "b: sweep": 0.5}, "cpu_s_workers": {"b: sweep": [40.0, 30.0, 4]},
+         "cpu_s_process": 12.0}
+    c = cost_projection(S, cores=2)
+    # serial 10 + 0.5 + 1.5 untimed; the sweep max(40 / 2, 30) = 30 (its largest point)
+    assert c["cpu_s_this_process"] == pytest.approx(12.0) and c["projected_wall_s"] == pytest.approx(42.0)
+    assert c["projected_wall_s_overlapped"] == pytest.approx((12.0 + 40.0) / 2)
+    S["cpu_s_workers"]["b: sweep"] = [40.0, 5.0, 8]
+    assert cost_projection(S, cores=4)["projected_wall_s"] == pytest.approx(12.0 + 10.0)
+    # inline (jobs = 1): the process's CPU holds the points' already
+    S = {"cpu_s_parts": {"a": 10.0, "b: sweep": 40.5}, "cpu_s_workers": {"b: sweep": [40.0, 30.0, 4]},
+         "cpu_s_process": 52.0}
+    assert cost_projection(S, cores=2, inline=True)["cpu_s_this_process"] == pytest.approx(12.0)
+
+
+def test_a_prefetched_sweep_is_read_not_recomputed(tmp_path):
+    """The report's own run_sweep call after the prefetch reads the points the background
+    process wrote (the same results as computing them here) and computes nothing again."""
+    from flexchaos.analysis.testsystems import demo_point
+    from flexchaos.analysis.sweep import run_sweep
+    from flexchaos.validation.prefetch import Prefetch
+    params = [{"r": float(r), "n": 300, "log_dir": str(tmp_path / "log")} for r in (3.6, 3.8, 4.0)]
+    (tmp_path / "log").mkdir()
+    pf = Prefetch([(run_sweep, (demo_point, params, tmp_path / "a"), {"jobs": 2, "seed": 3, "progress": False})], jobs=2)
+    assert pf.wait(0) is None
+    pf.stop()
+    assert len(list((tmp_path / "log").iterdir())) == 3
+    got = run_sweep(demo_point, params, tmp_path / "a", jobs=2, seed=3, progress=False)
+    assert len(list((tmp_path / "log").iterdir())) == 3          # read from disk
+    assert got == run_sweep(demo_point, params, tmp_path / "b", jobs=1, seed=3, progress=False)
+
+
+def test_a_failed_prefetch_item_is_reported_and_the_next_runs(tmp_path):
+    from flexchaos.analysis.sweep import run_sweep
+    from flexchaos.analysis.testsystems import demo_point
+    from flexchaos.validation.prefetch import Prefetch
+    (tmp_path / "a").mkdir()
+    (tmp_path / "a" / "sweep.json").write_text('{"params": [], "seed": 99}')     # another sweep's folder
+    pf = Prefetch([(run_sweep, (demo_point, [{"r": 3.9, "n": 100}], tmp_path / "a"), {"progress": False}),
+                   (run_sweep, (demo_point, [{"r": 3.9, "n": 100}], tmp_path / "b"), {"progress": False})], jobs=1)
+    assert "holds a different sweep" in pf.wait(0)
+    assert pf.wait(1) is None
+    pf.stop()
+
+
+def test_prefetch_stop_ends_the_background_process_and_its_workers(tmp_path):
+    import time
+    from flexchaos.analysis.testsystems import demo_point
+    from flexchaos.analysis.sweep import run_sweep
+    from flexchaos.validation.prefetch import Prefetch
+    pf = Prefetch([(run_sweep, (demo_point, [{"r": 3.9, "n": 300}], tmp_path / "a"), {"jobs": 2, "progress": False}),
+                   (time.sleep, (120,), {})], jobs=2)
+    assert pf.wait(0) is None and (tmp_path / "a" / "point_00000.json").is_file()
+    t0 = time.perf_counter()
+    pf.stop()
+    assert time.perf_counter() - t0 < 15 and not pf._proc.is_alive()

@@ -177,7 +177,7 @@ def assumptions_table(model, *, t_end: float, t_transient: float, keys=None, rad
 
 
 # which variants each report preset computes (the paper preset all of them)
-PRESET_VARIANTS = {"paper": None, "quick": STRUCTURAL, "smoke": ("model",)}
+PRESET_VARIANTS = {"paper": None, "paper-dense": None, "quick": STRUCTURAL, "smoke": ("model",)}
 
 
 def for_report(model, preset: str, P, timer=None) -> dict:

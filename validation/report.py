@@ -12,6 +12,7 @@ NetCDF files and ``figures/*.png``."""
 from __future__ import annotations
 
 import json
+import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -40,52 +41,61 @@ class Preset:
     omegas: tuple                        # Fig. 5b / 14
     n_poses: int                         # poses per revolution for the mean f1
     bif_freqs: tuple                     # Fig. 12 [Hz]
-    bif_periods: int                     # periods simulated per bifurcation point
-    bif_transient_periods: int
+    # periods sampled per bifurcation point, after a transient of t_transient seconds rounded up to
+    # whole periods (the transient decays in time, at ζ1ω1 = 0.86 1/s, not per period)
+    bif_samples: int
     benettin: dict = field(default_factory=dict)         # per backend ("fe") and for the others ("other")
     sweep_backends: tuple = ("fe",)      # backends that run the sweeps (others: main run only)
     n_surrogates: int = 19
-    other_sweeps: dict = field(default_factory=dict)    # coarser sweep settings for backends other than fe
+    # record length of the exponent sweeps (Figs. 13-14) [s]; None: t_end. At least MIN_PERIODS
+    # trajectory periods follow the transient whatever this is
+    sweep_t_end: float | None = None
     # 0-1 test once per trajectory period (Gottwald & Melbourne: ~1000 samples of a suitably sampled
     # series; the main run's few hundred decorrelated samples give no verdict): a run of this many
     # periods after the transient, for these backends (fe: ~0.03 s per simulated second); 0: not run
     zero_one_periods: int = 0
     zero_one_backends: tuple = ("fe",)
 
-    def for_backend(self, name: str) -> "Preset":
-        """The preset as a backend's sweeps see it (``other_sweeps`` overrides for non-fe backends)."""
-        if name == "fe" or not self.other_sweeps:
-            return self
-        from dataclasses import replace
-        return replace(self, **self.other_sweeps)
+    def bif_transient_periods(self, f: float) -> int:
+        """Whole periods at ``f`` [Hz] dropped before the bifurcation samples: t_transient rounded up."""
+        return max(1, int(np.ceil(self.t_transient * f - 1e-9)))
 
 
 PRESETS = {
     "quick": Preset(t_end=40.0, t_transient=10.0, radii=(0.02, 0.05, 0.08, 0.11), omegas=(0.5, 1.0, 1.5708, 2.0, 3.0),
-                    n_poses=8, bif_freqs=tuple(np.round(np.linspace(0.02, 0.16, 8), 4)), bif_periods=30,
-                    bif_transient_periods=10, benettin={
+                    n_poses=8, bif_freqs=tuple(np.round(np.linspace(0.02, 0.16, 8), 4)), bif_samples=20,
+                    benettin={
                         # fe needs dt <= 1e-3: at 0.01 s its Newmark lets stiff modes ring (docs/fe.md)
                         "fe": {"dt": 1e-3, "t_transient": 5.0, "t_total": 20.0, "renorm_interval": 0.5},
                         # exudyn (generalized-alpha) and mujoco (discrete) damp high modes: their own step
                         "other": {"dt": None, "t_transient": 2.0, "t_total": 8.0, "renorm_interval": 0.5}},
                     zero_one_periods=1000),
+    # every backend on the same grids, within 10 minutes on 2 cores (issue 14; the cost of each part
+    # is measured in summary.json "cost" and printed by benchmarks/bench_preset.py). Exudyn and
+    # MuJoCo cost 0.07-0.12 s CPU per simulated second (fe 0.002), so the grids are sized by
+    # simulated time: sweep records of 52 s (the 20-s transient and 8 periods at the paper's ω;
+    # MIN_PERIODS periods at every ω), 8 excitation frequencies over 0.02-0.16 Hz with 6 periods
+    # each after the transient (one 200-s period at 0.005 Hz costs as much as a whole exponent
+    # sweep), fe's Floquet map 20 x 20 (verdict.SETTINGS). The denser grids: "paper-dense" (hours)
     "paper": Preset(t_end=200.0, t_transient=20.0, radii=(0.01, 0.03, 0.05, 0.07, 0.09, 0.11, 0.13),
                     omegas=(0.25, 0.5, 0.75, 1.0, 1.25, 1.5708, 1.75, 2.0, 2.5, 3.0), n_poses=16,
-                    bif_freqs=tuple(np.round(np.linspace(0.005, 0.16, 32), 4)), bif_periods=60,
-                    bif_transient_periods=20, benettin={
+                    bif_freqs=tuple(np.round(np.linspace(0.02, 0.16, 8), 4)), bif_samples=6, sweep_t_end=52.0,
+                    benettin={
                         "fe": {"dt": 1e-3, "t_transient": 5.0, "t_total": 60.0, "renorm_interval": 0.5},
                         "other": {"dt": None, "t_transient": 5.0, "t_total": 30.0, "renorm_interval": 0.5}},
-                    sweep_backends=("fe", "exudyn", "mujoco"), n_surrogates=39, zero_one_periods=1000,
-                    # exudyn and mujoco cost 0.10-0.14 s CPU per simulated second (fe: 0.0016); on fe's
-                    # grids their bifurcation sweep alone is 48 700 simulated seconds each, and the preset
-                    # would take about 84 min on 2 cores (benchmarks/bench_preset.py): three points per
-                    # sweep, 40 s runs and ten periods per bifurcation point for them
-                    other_sweeps={"radii": (0.03, 0.05, 0.09), "omegas": (0.8, 1.5708, 2.5), "n_poses": 8,
-                                  "bif_freqs": (0.08, 0.12, 0.16), "bif_periods": 10, "bif_transient_periods": 4,
-                                  "t_end": 40.0, "t_transient": 10.0}),
+                    sweep_backends=("fe", "exudyn", "mujoco"), n_surrogates=39, zero_one_periods=1000),
+    # denser sweeps: 200-s records, 32 excitation frequencies down to 0.005 Hz with 40 periods each,
+    # the 30 x 30 Floquet map; fe alone takes a few minutes, exudyn and mujoco hours
+    "paper-dense": Preset(t_end=200.0, t_transient=20.0, radii=(0.01, 0.03, 0.05, 0.07, 0.09, 0.11, 0.13),
+                          omegas=(0.25, 0.5, 0.75, 1.0, 1.25, 1.5708, 1.75, 2.0, 2.5, 3.0), n_poses=16,
+                          bif_freqs=tuple(np.round(np.linspace(0.005, 0.16, 32), 4)), bif_samples=40,
+                          benettin={
+                              "fe": {"dt": 1e-3, "t_transient": 5.0, "t_total": 60.0, "renorm_interval": 0.5},
+                              "other": {"dt": None, "t_transient": 5.0, "t_total": 30.0, "renorm_interval": 0.5}},
+                          sweep_backends=("fe", "exudyn", "mujoco"), n_surrogates=39, zero_one_periods=1000),
     # a tiny run of every part, for the tests
     "smoke": Preset(t_end=8.0, t_transient=2.0, radii=(0.03, 0.05), omegas=(1.0, 1.5708), n_poses=3,
-                    bif_freqs=(0.1, 0.16), bif_periods=4, bif_transient_periods=1,
+                    bif_freqs=(0.1, 0.16), bif_samples=3,
                     benettin={"fe": {"dt": 1e-3, "t_transient": 1.0, "t_total": 4.0, "renorm_interval": 0.5},
                               "other": {"dt": None, "t_transient": 1.0, "t_total": 2.0, "renorm_interval": 0.5}},
                     n_surrogates=9, zero_one_periods=30),  # 30 periods: the 'too short' path
@@ -93,18 +103,74 @@ PRESETS = {
 
 
 class _Timer:
+    """Times one part of the report: its wall time into ``store`` (summary ``wall_s_parts``), this
+    process's CPU time into ``store.cpu`` (``cpu_s_parts``) and, for a part that runs sweep points
+    in worker processes (``.workers(folder)``), the points' own CPU seconds into ``store.workers``
+    (``cpu_s_workers``: sum, largest, count). From these the summary's ``cost`` projects the wall
+    time on idle cores, whatever the machine's load was."""
+
     def __init__(self, store, name):
-        self.store, self.name = store, name
+        self.store, self.name, self.dirs = store, name, []
 
     def __enter__(self):
         F.say(f"{self.name} ...")
-        self.t0 = time.perf_counter()
+        self.t0, self.c0 = time.perf_counter(), time.process_time()
+        return self
+
+    def workers(self, folder):
+        self.dirs.append(folder)
 
     def __exit__(self, *exc):
         dt = time.perf_counter() - self.t0
         self.store[self.name] = self.store.get(self.name, 0.0) + dt
+        cpu = getattr(self.store, "cpu", None)
+        if cpu is not None:
+            cpu[self.name] = cpu.get(self.name, 0.0) + time.process_time() - self.c0
+        if self.dirs and getattr(self.store, "workers", None) is not None:
+            from ..analysis import sweep_cpu
+            pts = [c for d in self.dirs for c in sweep_cpu(d)]
+            self.store.workers[self.name] = [float(sum(pts)), float(max(pts, default=0.0)), len(pts)]
         if exc[0] is None:
             F.say(f"{self.name}: {dt:.1f} s")
+
+
+class _Parts(dict):
+    """Wall seconds per part (the dict), with this process's CPU seconds (``cpu``) and the sweep
+    workers' (``workers``) beside it."""
+
+    def __init__(self):
+        super().__init__()
+        self.cpu, self.workers = {}, {}
+
+
+def cost_projection(S: dict, cores: int = 2, inline: bool = False) -> dict:
+    """The report's cost from its measured CPU seconds, and the wall time it projects on ``cores``
+    idle cores: every part runs one after the other in this process (its CPU seconds), except
+    that a part's sweep points share the cores (their CPU sum over ``cores``, but no less than the
+    largest point). Measured CPU rather than wall time, so that the projection does not depend on
+    what else loaded the machine (contention still inflates CPU time somewhat). ``inline``: the
+    sweep points ran in this process (``jobs=1``), so its CPU seconds already hold theirs."""
+    own, workers = dict(S.get("cpu_s_parts", {})), S.get("cpu_s_workers", {})
+    if inline:
+        own = {k: max(v - workers.get(k, [0.0])[0], 0.0) for k, v in own.items()}
+    # this process's whole CPU time (imports, untimed figures and pages too) where it was recorded
+    whole = S.get("cpu_s_process")
+    if whole is not None:
+        own["(imports, figures, pages: untimed)"] = max(
+            whole - (sum(v[0] for v in workers.values()) if inline else 0.0) - sum(own.values()), 0.0)
+    serial = float(sum(own.values()))
+    pooled = {k: max(v[0] / cores, v[1]) for k, v in workers.items()}
+    parts = {k: {"cpu_s": round(own.get(k, 0.0), 2), "worker_cpu_s": round(workers.get(k, [0.0])[0], 2),
+                 "projected_s": round(own.get(k, 0.0) + pooled.get(k, 0.0), 2)} for k in set(own) | set(pooled)}
+    W = float(sum(v[0] for v in workers.values()))
+    return {"cores": cores, "cpu_s_this_process": serial, "cpu_s_sweep_workers": W,
+            # the sweeps after the serial parts, each spread over the cores (no overlap: an upper bound)
+            "projected_wall_s": serial + float(sum(pooled.values())),
+            # the sweeps started early (--jobs >= 2: validation/prefetch.py) and packed perfectly
+            # beside the serial parts: a lower bound
+            "projected_wall_s_overlapped": max(serial, (serial + W) / cores),
+            "largest_parts": sorted(((k, v["projected_s"]) for k, v in parts.items()), key=lambda kv: -kv[1])[:8],
+            "parts": dict(sorted(parts.items(), key=lambda kv: -kv[1]["projected_s"]))}
 
 
 def run_report(model="controllable_robot", backends=("fe", "exudyn", "mujoco"), preset="quick", out="out/report",
@@ -124,10 +190,12 @@ def run_report(model="controllable_robot", backends=("fe", "exudyn", "mujoco"), 
     model_ref = str(resolve(model)) if not hasattr(model, "hash") else m.name
     _refuse_other_model(out, m)
     t_start = time.perf_counter()
-    walls: dict = {}
+    walls = _Parts()
     S = {"model": m.name, "model_hash": m.hash, "preset": preset, "preset_settings": jsonable(P.__dict__),
          "paper": {"f1_computed_hz": m.test_pose.computed_hz, "f1_measured_hz": m.test_pose.measured_hz,
-                   "mle_rosenstein": PAPER_MLE}, "backends": {}, "skipped": {}, "checks": [], "wall_s_parts": walls}
+                   "mle_rosenstein": PAPER_MLE}, "backends": {}, "skipped": {}, "checks": [], "wall_s_parts": walls,
+         "cpu_s_parts": walls.cpu, "cpu_s_workers": walls.workers,
+         "jobs": jobs, "load_average": [round(v, 2) for v in os.getloadavg()]}
     figs: dict = {}
     sims, responses = {}, {}
     for name in backends:
@@ -142,6 +210,34 @@ def run_report(model="controllable_robot", backends=("fe", "exudyn", "mujoco"), 
     if not sims:
         raise FlexchaosError("no backend could run: " + "; ".join(f"{k}: {v}" for k, v in S["skipped"].items()))
 
+    # the sweeps do not depend on the main runs: with local workers they start now, in the background
+    # (validation/prefetch.py), and the calls below read their points from disk
+    sweep_names = [n for n in sims if n in P.sweep_backends]
+    specs = _sweep_specs(P, sweep_names, {"model": model_ref, "model_hash": m.hash}, out, m.solver.dt)
+    from . import verdict
+    stab = verdict.stability_spec(preset, out) if "fe" in sims else None
+    order = ([("fe", "stability")] if stab else []) + [(n, k) for n in sweep_names for k in specs[n]]
+    prefetch = None
+    if jobs > 1 and scheduler is None and order:
+        from ..analysis import run_sweep
+        from .prefetch import Prefetch
+        from .stability import stability_map
+        items = [(stability_map, (model_ref, *stab), {"jobs": jobs})] if stab else []
+        items += [(run_sweep, (func, params, folder), {"jobs": jobs, "progress": False})
+                  for n in sweep_names for (_, func, params, folder) in specs[n].values()]
+        prefetch = Prefetch(items, jobs)
+        F.say(f"sweeps started in the background ({len(items)} sweeps, {jobs} workers)")
+    try:
+        return _run_report_body(S, m, P, preset, sims, figs, walls, out, model_ref, jobs, scheduler, t_start,
+                                sweep_names, specs, order, prefetch)
+    finally:
+        if prefetch is not None:
+            prefetch.stop()
+
+
+def _run_report_body(S, m, P, preset, sims, figs, walls, out, model_ref, jobs, scheduler, t_start,
+                     sweep_names, specs, order, prefetch):
+    responses = {}
     with _Timer(walls, "linkage figure"):
         figs["linkage"] = F.linkage(m, out)
     with _Timer(walls, "engine-native exports"):
@@ -273,8 +369,6 @@ def run_report(model="controllable_robot", backends=("fe", "exudyn", "mujoco"), 
     ros_paper = verdict.paper_style_rosenstein(S, responses, ros_all, P.t_transient)
     figs["divergence_paper_style"] = verdict.fig_paper_style(ros_paper, out, F.save, F.figure_class())
     if "fe" in sims:
-        verdict.stability(S, preset, model_ref, out, jobs=jobs, scheduler=scheduler, timer=timer, sim=sims["fe"])
-        figs["stability"] = verdict.fig_stability(S, out, F.save, F.figure_class())
         with _Timer(walls, "fe: Fig. 5 computed (frozen poses, Floquet frequency)"):
             gs = None if preset == "smoke" else create("fe", m, geometric_stiffness=True)
             verdict.fig5_computed(S, sims["fe"], model_ref, m.hash, P.radii, P.omegas, P.n_poses, gs_sim=gs)
@@ -289,43 +383,26 @@ def run_report(model="controllable_robot", backends=("fe", "exudyn", "mujoco"), 
         with _Timer(walls, f"{name}: Rosenstein sensitivity"):
             S["backends"][name]["rosenstein_sensitivity"] = verdict.rosenstein_sensitivity(
                 ds, t_transient=P.t_transient, quick=preset == "smoke")
+    if "fe" in sims:     # fe's stability map (a sweep: the prefetch may have computed it)
+        if prefetch is not None and order and order[0] == ("fe", "stability"):
+            prefetch.wait(0)
+        verdict.stability(S, preset, model_ref, out, jobs=jobs, scheduler=scheduler, timer=timer, sim=sims["fe"])
+        figs["stability"] = verdict.fig_stability(S, out, F.save, F.figure_class())
 
     # 4. sweeps: f1 along the trajectory (Fig. 5), exponents vs R and ω (Figs. 13-14), bifurcation (Fig. 12)
-    sweep_names = [n for n in sims if n in P.sweep_backends]
-    base = {"model": model_ref, "model_hash": m.hash}
     from ..analysis import run_sweep
     sw = {}
-    for name in sweep_names:
-        P = PRESETS[preset].for_backend(name)
+    for name in [n for n in sweep_names if n in sims]:     # not a backend whose response failed
         sw[name] = {}
-
-        def sweep(label, func, params):
-            """One sweep, in a folder keyed by its parameters: a changed preset computes anew
-            beside the old points instead of being refused; the same one resumes."""
-            return run_sweep(func, params, out / "sweeps" / f"{name}_{label}-{_digest(params)}", jobs=jobs,
-                             scheduler=scheduler, progress=True)
-
-        with _Timer(walls, f"{name}: f1 along the trajectory vs R"):
-            sw[name]["f1_R"] = sweep("f1_R", tasks.f1_along_trajectory,
-                                     [{**base, "backend": name, "radius": float(R), "n_poses": P.n_poses}
-                                      for R in P.radii])
-        with _Timer(walls, f"{name}: exponents vs R"):
-            sw[name]["mle_R"] = sweep("mle_R", tasks.chaos_indicators,
-                                      [{**base, "backend": name, "radius": float(R), "t_end": P.t_end,
-                                        "t_transient": P.t_transient} for R in P.radii])
-        with _Timer(walls, f"{name}: exponents vs ω"):
-            # at least MIN_PERIODS trajectory periods after the transient, so that slow motions leave
-            # Rosenstein enough samples beyond its temporal exclusion (one mean period)
-            sw[name]["mle_w"] = sweep("mle_w", tasks.chaos_indicators,
-                                      [{**base, "backend": name, "omega": float(w),
-                                        "t_end": max(P.t_end, P.t_transient + MIN_PERIODS * 2 * np.pi / w),
-                                        "t_transient": P.t_transient} for w in P.omegas])
-        with _Timer(walls, f"{name}: bifurcation over the excitation frequency"):
-            sw[name]["bif"] = sweep("bifurcation", tasks.bifurcation_point,
-                                    [{**base, "backend": name, "frequency_hz": float(f), "periods": P.bif_periods,
-                                      "dt": m.solver.dt} for f in P.bif_freqs])
+        for key, (label, func, params, folder) in specs[name].items():
+            if prefetch is not None:
+                prefetch.wait(order.index((name, key)))
+            with _Timer(walls, f"{name}: {label}") as t:
+                t.workers(folder)
+                sw[name][key] = run_sweep(func, params, folder, jobs=jobs, scheduler=scheduler, progress=True)
         S["backends"][name]["sweeps"] = _sweep_summary(sw[name], P)
-    P = PRESETS[preset]
+    if prefetch is not None:
+        prefetch.stop()
     figs.update(F.sweeps(sw, P, out))
 
     # 5. verdict, provenance, output
@@ -335,6 +412,8 @@ def run_report(model="controllable_robot", backends=("fe", "exudyn", "mujoco"), 
                                                                           for n, ds in responses.items()},
                        "seeds": {"zero_one": 0, "surrogates": 0, "benettin": 0, "sweeps": 0}}
     S["wall_s"] = time.perf_counter() - t_start
+    S["cpu_s_process"] = time.process_time()
+    S["cost"] = cost_projection(S, cores=2, inline=jobs == 1 and scheduler is None)
     F.write_text(out / "summary.json", json.dumps(jsonable(S), indent=2, allow_nan=False))
     F.write_text(out / "report.md", page.markdown(S, figs, out))
     F.write_text(out / "index.html", page.html_page(S, figs, out))
@@ -432,6 +511,32 @@ def _ros_summary(r):
              "mean_period": r.mean_period, "n_points": r.n_points}.items()}
 
 
+def _sweep_specs(P, names, base, out, dt) -> dict:
+    """{backend: {key: (label, func, params, folder)}}: the report's sweeps, each in a folder keyed
+    by its parameters (a changed preset computes anew beside the old points instead of being
+    refused; the same one resumes)."""
+    t_sweep = P.sweep_t_end or P.t_end
+    specs = {}
+    for name in names:
+        b = {**base, "backend": name}
+        d = {"f1_R": ("f1 along the trajectory vs R", tasks.f1_along_trajectory,
+                      [{**b, "radius": float(R), "n_poses": P.n_poses} for R in P.radii]),
+             "mle_R": ("exponents vs R", tasks.chaos_indicators,
+                       [{**b, "radius": float(R), "t_end": t_sweep, "t_transient": P.t_transient} for R in P.radii]),
+             # at least MIN_PERIODS trajectory periods after the transient, so that slow motions leave
+             # Rosenstein enough samples beyond its temporal exclusion (one mean period)
+             "mle_w": ("exponents vs ω", tasks.chaos_indicators,
+                       [{**b, "omega": float(w), "t_end": max(t_sweep, P.t_transient + MIN_PERIODS * 2 * np.pi / w),
+                         "t_transient": P.t_transient} for w in P.omegas]),
+             "bif": ("bifurcation over the excitation frequency", tasks.bifurcation_point,
+                     [{**b, "frequency_hz": float(f), "transient_periods": P.bif_transient_periods(f),
+                       "samples": P.bif_samples, "dt": dt} for f in P.bif_freqs])}
+        folder_label = {"f1_R": "f1_R", "mle_R": "mle_R", "mle_w": "mle_w", "bif": "bifurcation"}
+        specs[name] = {k: (label, func, params, out / "sweeps" / f"{name}_{folder_label[k]}-{_digest(params)}")
+                       for k, (label, func, params) in d.items()}
+    return specs
+
+
 def _sweep_summary(sw, P):
     from ..analysis import FailedPoint
 
@@ -450,7 +555,7 @@ def _sweep_summary(sw, P):
                                       for c in ("x", "y", "rz", "combined")}
     out["bifurcation"] = {"frequency_hz": list(P.bif_freqs),
                           "spread": {ch: [None if isinstance(r, FailedPoint) else
-                                          float(np.ptp(np.asarray(r[ch])[P.bif_transient_periods:]))
+                                          float(np.ptp(np.asarray(r[ch])[r["transient_periods"]:]))
                                           for r in sw["bif"]] for ch in CHANNELS}}
     # a failed point is a gap in its figure and a line with its reason here, never a number
     out["failed_points"] = [{"sweep": key, "index": r.index, "error": r.error,

@@ -177,7 +177,7 @@ def divergence(ros_all, out, paper_mle):
 
 
 def sweeps(sw, P, out):
-    """Figs. 5, 12, 13, 14; each backend's sweep at its own preset resolution (``for_backend``)."""
+    """Figs. 5, 12, 13, 14: every backend on the preset's grids."""
     from ..analysis import FailedPoint
     Figure = figure_class()
     res = {}
@@ -194,13 +194,12 @@ def sweeps(sw, P, out):
     fig = Figure(figsize=(10, 3.5), layout="constrained")
     ax = fig.subplots(1, 2)
     for name, s in sw.items():
-        Pb = P.for_backend(name)
         f = [val(r, "f1_mean") for r in s["f1_R"]]
-        ax[0].plot(Pb.radii, f, "o-", label=name)
-        ax[0].fill_between(Pb.radii, [val(r, "f1_min") for r in s["f1_R"]], [val(r, "f1_max") for r in s["f1_R"]],
+        ax[0].plot(P.radii, f, "o-", label=name)
+        ax[0].fill_between(P.radii, [val(r, "f1_min") for r in s["f1_R"]], [val(r, "f1_max") for r in s["f1_R"]],
                            alpha=0.2)
-        f005 = f[int(np.argmin(np.abs(np.asarray(Pb.radii) - 0.05)))]
-        ax[1].plot(Pb.omegas, [f005] * len(Pb.omegas), "o-", label=f"{name} (frozen poses: independent of ω)")
+        f005 = f[int(np.argmin(np.abs(np.asarray(P.radii) - 0.05)))]
+        ax[1].plot(P.omegas, [f005] * len(P.omegas), "o-", label=f"{name} (frozen poses: independent of ω)")
     ax[0].set(xlabel="R [m]", ylabel="f1 [Hz] (mean over one revolution)", title="Fig. 5a: f1 vs R (ω = 0.5π)")
     ax[1].set(xlabel="ω [rad/s]", ylabel="f1 [Hz]", title="Fig. 5b: f1 vs ω (R = 0.05 m)")
     ax[0].legend()
@@ -210,7 +209,7 @@ def sweeps(sw, P, out):
         fig = Figure(figsize=(12, 3.5), layout="constrained")
         ax = fig.subplots(1, 4)
         for name, s in sw.items():
-            xs = getattr(P.for_backend(name), attr)
+            xs = getattr(P, attr)
             for k, c in enumerate(("x", "y", "rz", "combined")):
                 ys = [val(r, c, "mle") for r in s[key]]
                 dv = [val(r, c, "exponential_divergence", default=False) for r in s[key]]
@@ -224,19 +223,18 @@ def sweeps(sw, P, out):
         res[key] = [save(fig, out, f"fig{13 if key == 'mle_R' else 14}_{key}")]
     paths = []
     for name, s in sw.items():
-        Pb = P.for_backend(name)
         fig = Figure(figsize=(12, 3.5), layout="constrained")
         ax = fig.subplots(1, 3)
         for k, ch in enumerate(CHANNELS):
-            for f, r in zip(Pb.bif_freqs, s["bif"]):
+            for f, r in zip(P.bif_freqs, s["bif"]):
                 if isinstance(r, FailedPoint):
                     ax[k].axvline(f, color="C3", lw=0.5)
                     continue
-                y = np.asarray(r[ch])[Pb.bif_transient_periods:]
+                y = np.asarray(r[ch])[r["transient_periods"]:]
                 ax[k].scatter(np.full(y.size, f), y, s=6, color="k")
             ax[k].set(xlabel="excitation frequency [Hz]", ylabel=f"{ch} once per period")
-        fig.suptitle(f"{name}: bifurcation diagram (Fig. 12): {Pb.bif_periods} periods per point, first "
-                     f"{Pb.bif_transient_periods} dropped; one point per frequency = period-1 motion")
+        fig.suptitle(f"{name}: bifurcation diagram (Fig. 12): {P.bif_samples} periods per point after the "
+                     f"first {P.t_transient:g} s (whole periods) dropped; one point per frequency = period-1 motion")
         paths.append(save(fig, out, f"fig12_bifurcation_{name}"))
     res["bif"] = paths
     return res

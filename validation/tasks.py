@@ -51,14 +51,17 @@ def chaos_indicators(params, seed):
 
 
 def bifurcation_point(params, seed):
-    """Stroboscopic (once per trajectory period) samples of x, y, rz at one excitation frequency."""
+    """Stroboscopic (once per trajectory period) samples of x, y, rz at one excitation frequency:
+    ``transient_periods`` whole periods (kept in the record, dropped by whoever draws them), then
+    ``samples`` periods."""
     from ..analysis import stroboscopic
     sim = simulator(params["backend"], params["model"], params["model_hash"])
     f = float(params["frequency_hz"])
-    ds = sim.simulate(omega=2 * np.pi * f, t_end=params["periods"] / f, dt=params.get("dt"))
+    k0 = int(params["transient_periods"])
+    ds = sim.simulate(omega=2 * np.pi * f, t_end=(k0 + int(params["samples"])) / f, dt=params.get("dt"))
     pts = stroboscopic(ds.time.values, np.c_[ds.x.values, ds.y.values, ds.rz.values], period=1.0 / f)
     return {"times": pts.times.tolist(), "x": pts.values[:, 0].tolist(), "y": pts.values[:, 1].tolist(),
-            "rz": pts.values[:, 2].tolist()}
+            "rz": pts.values[:, 2].tolist(), "transient_periods": k0}
 
 
 def modal_decay_rate(sim, n_poses: int = 8) -> float:

@@ -24,8 +24,12 @@ SETTINGS = {
               "map": {"n_radii": 4, "n_omegas": 8, "w_range": (0.1, 60.0)},
               "closure": {"radius": 0.1, "w_range": (40.0, 46.0)}},
     "paper": {"other": {"n_dirs": 6, "n_iter": 6, "t_transient": 20.0},
-              "map": {"n_radii": 30, "n_omegas": 30, "w_range": (0.1, 60.0)},
+              # 20 x 20: a third of the preset's 10 minutes went to 30 x 30 (227 s CPU); "paper-dense" has it
+              "map": {"n_radii": 20, "n_omegas": 20, "w_range": (0.1, 60.0)},
               "closure": {"radius": 0.1, "w_range": (20.0, 60.0)}},
+    "paper-dense": {"other": {"n_dirs": 6, "n_iter": 6, "t_transient": 20.0},
+                    "map": {"n_radii": 30, "n_omegas": 30, "w_range": (0.1, 60.0)},
+                    "closure": {"radius": 0.1, "w_range": (20.0, 60.0)}},
     "smoke": {"other": {"n_dirs": 2, "n_iter": 2, "t_transient": 4.0},
               "map": {"n_radii": 2, "n_omegas": 2, "w_range": (30.0, 60.0)},
               "closure": None},
@@ -135,21 +139,33 @@ def paper_style_rosenstein(S, responses, ros_post, t_transient: float):
 
 
 # ---------------------------------------------------------------------------- stability map
+def stability_spec(preset, out):
+    """(radii, omegas, sweep folder) of the preset's stability map, or None without one."""
+    from .stability import map_grid
+    g = SETTINGS.get(preset, DEFAULT)["map"]
+    if g is None:
+        return None
+    radii, omegas = map_grid(g["n_radii"], g["n_omegas"], w_range=g["w_range"])
+    key = f"fe_stability_{g['n_radii']}x{g['n_omegas']}_{g['w_range'][0]:g}-{g['w_range'][1]:g}"
+    return radii, omegas, out / "sweeps" / key
+
+
 def stability(S, preset, model, out, jobs=1, scheduler=None, timer=None, sim=None):
     """fe's largest Floquet exponent over (R, ω) on the preset's grid, and (if the preset asks)
     the damping that closes the principal tongue. S["stability"]."""
-    from .stability import map_grid, stability_map, tongue_closure
+    from .stability import stability_map, tongue_closure
     cfg = SETTINGS.get(preset, DEFAULT)
     g = cfg["map"]
     if g is None:
         return None
-    radii, omegas = map_grid(g["n_radii"], g["n_omegas"], w_range=g["w_range"])
+    radii, omegas, folder = stability_spec(preset, out)
     ctx = timer(f"fe: stability map {g['n_radii']} x {g['n_omegas']}") if timer else _Null()
     import time
     t0 = time.perf_counter()
-    with ctx:
-        key = f"fe_stability_{g['n_radii']}x{g['n_omegas']}_{g['w_range'][0]:g}-{g['w_range'][1]:g}"
-        res = stability_map(model, radii, omegas, out / "sweeps" / key, jobs=jobs, scheduler=scheduler, progress=True)
+    with ctx as t:
+        if hasattr(t, "workers"):      # the report's timer: the points' CPU seconds go into its cost
+            t.workers(folder)
+        res = stability_map(model, radii, omegas, folder, jobs=jobs, scheduler=scheduler, progress=True)
     res["wall_s"] = time.perf_counter() - t0
     res["jobs"] = jobs
     if cfg["closure"] and sim is not None:
