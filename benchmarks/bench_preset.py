@@ -36,7 +36,7 @@ def table(S: dict) -> tuple[float, str]:
     c = cost_projection(S, cores=2, inline=S.get("jobs", 2) == 1)
     groups: dict = defaultdict(lambda: [0.0, 0.0, 0.0])
     for part, v in c["parts"].items():
-        g = groups[part.split(":")[0] if ":" in part else "common (linkage, animation, figures, imports)"]
+        g = groups[part.split(":")[0] if ":" in part and not part.startswith("(") else "common (figures, imports)"]
         g[0] += v["cpu_s"]
         g[1] += v["worker_cpu_s"]
         g[2] += v["projected_s"]
@@ -58,9 +58,16 @@ def table(S: dict) -> tuple[float, str]:
           f"({c['projected_wall_s_overlapped'] / 60:.1f} min, a lower bound).")
     print("")
     print("Largest parts on 2 idle cores: " + "; ".join(f"{k} {v:.0f} s" for k, v in c["largest_parts"]))
-    ok = c["projected_wall_s"] <= GOAL_S      # the upper bound
     print("")
-    print(f"Goal <= {GOAL_S / 60:.0f} min on 2 cores: **{'met' if ok else 'NOT met'}**.")
+    load = S.get("load_average") or [float("nan")]
+    if load[0] < 0.5:        # an idle machine: the measured wall time is the answer
+        ok = S["wall_s"] <= GOAL_S
+        print(f"Measured on an idle machine (load average {load[0]:.2f} at the start): {S['wall_s']:.0f} s. "
+              f"Goal <= {GOAL_S / 60:.0f} min on 2 cores: **{'met' if ok else 'NOT met'}**.")
+    else:
+        lo, hi = c["projected_wall_s_overlapped"], c["projected_wall_s"]
+        verdict = "met" if hi <= GOAL_S else "NOT met" if lo > GOAL_S else "between the bounds (run it on an idle machine)"
+        print(f"Goal <= {GOAL_S / 60:.0f} min on 2 cores, from the bounds: **{verdict}**.")
     return c["projected_wall_s"], "\n".join(lines)
 
 

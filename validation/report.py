@@ -156,7 +156,7 @@ def cost_projection(S: dict, cores: int = 2, inline: bool = False) -> dict:
     # this process's whole CPU time (imports, untimed figures and pages too) where it was recorded
     whole = S.get("cpu_s_process")
     if whole is not None:
-        own["(imports, figures, pages: untimed)"] = max(
+        own["(untimed: imports, figures, pages)"] = max(
             whole - (sum(v[0] for v in workers.values()) if inline else 0.0) - sum(own.values()), 0.0)
     serial = float(sum(own.values()))
     pooled = {k: max(v[0] / cores, v[1]) for k, v in workers.items()}
