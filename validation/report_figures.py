@@ -233,8 +233,8 @@ def sweeps(sw, P, out):
                 y = np.asarray(r[ch])[r["transient_periods"]:]
                 ax[k].scatter(np.full(y.size, f), y, s=6, color="k")
             ax[k].set(xlabel="excitation frequency [Hz]", ylabel=f"{ch} once per period")
-        fig.suptitle(f"{name}: bifurcation diagram (Fig. 12): {P.bif_samples} periods per point after the "
-                     f"first {P.t_transient:g} s (whole periods) dropped; one point per frequency = period-1 motion")
+        fig.suptitle(f"{name}: bifurcation diagram (Fig. 12): {P.bif_samples} periods per point after the first "
+                     f"{P.t_transient:g} s (whole periods) dropped\none point per frequency = period-1 motion")
         paths.append(save(fig, out, f"fig12_bifurcation_{name}"))
     res["bif"] = paths
     return res
