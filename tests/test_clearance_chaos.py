@@ -159,14 +159,16 @@ def test_backend_records_are_sub_samples_of_one_sampled_run():
 
 def test_long_statistics_on_a_fixed_record():
     """long_statistics on a fixed record of 2 revolutions at 4 samples each: impacts per
-    revolution, contact share, mean force, quantiles, the Poincaré occupation of the strobe."""
+    revolution (not the one already on at the start), contact share, mean force, quantiles, the
+    Poincaré occupation of the strobe."""
     c = 1e-3
     rec = {"t": np.arange(1, 9) / 4.0,
            "ex": np.array([0, 0, 0, 0.5e-3, 0, 0, 0, -0.95e-3])[:, None],
            "ey": np.array([0, 0, 0, 0.5e-3, 0, 0, 0, 0.05e-3])[:, None],
            "delta": np.array([-1, 1, 1, -1, -1, 1, -1, -1])[:, None] * 1e-6,
            "fn": np.array([0, 100, 300, 0, 0, 400, 0, 0], float)[:, None],
-           "impacts": np.array([[0, 0.3, 1.0, 300, 0.7, 1e-6], [0, 1.4, 3.0, 400, 1.6, 1e-6]])}
+           "impacts": np.array([[0, 0.0, 5.0, 900, 0.1, 1e-6],        # on at the record's start: not counted
+                                [0, 0.3, 1.0, 300, 0.7, 1e-6], [0, 1.4, 3.0, 400, 1.6, 1e-6]])}
     st = cc.long_statistics(rec, c, 1.0, 4)
     assert st["revolutions"] == 2 and st["impacts_per_rev"] == 1.0
     assert st["contact_share"] == 3 / 8 and st["mean_force"] == 100.0

@@ -291,6 +291,9 @@ def long_statistics(rec: dict, c: float, period: float, per_rev: int) -> dict:
     the record's two halves, the sampling scatter a comparison of two records meets)."""
     n_rev = len(rec["t"]) / per_rev
     imp = np.asarray(rec["impacts"], float).reshape(-1, 6)
+    # impacts that start inside the record (the reference opens a row for a contact already on at
+    # its start, with that contact's old v⁻; the backends' sample() records crossings only)
+    imp = imp[imp[:, 1] > rec["t"][0] - period / per_rev + 1e-12 * period]
     v, peak = imp[:, 2], imp[:, 3]
     ex, ey = rec["ex"][per_rev - 1::per_rev, 0], rec["ey"][per_rev - 1::per_rev, 0]
     hist = poincare_histogram(ex, ey, c)

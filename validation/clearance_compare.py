@@ -91,7 +91,7 @@ def check(key, value, reference) -> tuple[str, bool | None]:
     tol = TOLERANCES[key]
     if tol.rel is not None:
         if reference == 0:
-            return "–", None
+            return ("0 = 0", True) if value == 0 else ("–", None)
         return f"{value / reference - 1:+.1%}", bool(tol.passed(value, reference))
     return f"{value - reference:+.3f}", bool(tol.passed(value, reference))
 
