@@ -212,7 +212,7 @@ def test_page_top_conclusion_verdicts_then_figures_in_the_papers_order(report):
     order = [m for m in re.findall(r'<img alt="([^"]+)"', page)]
     ranks = [next(i for i, p in enumerate(["linkage", "modes", "motion", "fig5", "response_x", "response_y",
                                           "response_rz", "phase", "divergence", "fig12", "fig13", "fig14"])
-                  if a.startswith(p)) if not a.startswith("stability") else 99 for a in order]
+                  if a.startswith(p)) if not a.startswith(("stability", "clearance")) else 99 for a in order]
     assert ranks == sorted(ranks), order
     for href in re.findall(r'<a href="([^"]+)"', page):                # every data link resolves
         assert (out / href).exists(), href
@@ -381,3 +381,16 @@ def test_prefetch_stop_ends_the_background_process_and_its_workers(tmp_path):
     t0 = time.perf_counter()
     pf.stop()
     assert time.perf_counter() - t0 < 15 and not pf._proc.is_alive()
+
+
+def test_report_has_the_robot_clearance_boundary(report):
+    """Issue 13, part 4: every preset computes the pins' load boundary (validation/robot_clearance.py);
+    the smoke preset runs no map point; the verdict text says what contact loss would take."""
+    out, S = report
+    data = json.loads((out / "summary.json").read_text())
+    C = data["clearance_map"]
+    assert set(C["boundary"]) == {"E", "C"} and C["points"] == []
+    assert 10 < C["boundary"]["E"]["omega_star"] < 30 and C["boundary"]["E"]["paper"]["min_N"] > 200
+    assert "passes through zero at ω*" in C["conclusion"] and "With a clearance joint" in data["verdict"]
+    assert (out / "figures" / "clearance_map_fe.png").is_file()
+    assert "The robot with a clearance joint (fe)" in (out / "report.md").read_text()

@@ -379,6 +379,12 @@ def _run_report_body(S, m, P, preset, sims, figs, walls, out, model_ref, jobs, s
             fig5_window.fig5_window(S, sims["fe"], P.radii, P.omegas, P.n_poses)
         S["assumptions"] = assumptions.for_report(m, preset, P, timer=timer)
         figs["fig5_window"] = fig5_window.fig_fig5_window(S, out, F.save, F.figure_class())
+        from . import robot_clearance
+        with _Timer(walls, "fe: the robot with a clearance joint (load boundary, map)"):
+            cm = robot_clearance.for_report(m, preset, out, jobs=jobs, scheduler=scheduler)
+        if cm is not None:
+            S["clearance_map"] = cm
+            figs["clearance_map"] = robot_clearance.fig_clearance_map(S, out, F.save, F.figure_class())
     for name, ds in responses.items():
         with _Timer(walls, f"{name}: Rosenstein sensitivity"):
             S["backends"][name]["rosenstein_sensitivity"] = verdict.rosenstein_sensitivity(

@@ -282,6 +282,8 @@ def verdicts(S) -> str:
                      + (", less than the one e-fold an exponential divergence needs: they follow the decay of the "
                         "transient, not a divergence." if not flagged else
                         f"; {', '.join(flagged)} pass the divergence test and need a closer look."))
+    if S.get("clearance_map"):
+        parts.append("With a clearance joint (fe, validation/robot_clearance.py): " + S["clearance_map"]["conclusion"])
     return " ".join(parts)
 
 
@@ -341,7 +343,8 @@ def parts_blocks(S) -> list:
     from . import assumptions, fig5_window
     from .page import Heading, Items, Para, Table
     make = {"heading": Heading, "para": Para, "items": Items, "table": Table}
-    return [make[p[0]](*p[1:]) for p in fig5_window.parts(S) + assumptions.parts(S)]
+    from . import robot_clearance
+    return [make[p[0]](*p[1:]) for p in fig5_window.parts(S) + assumptions.parts(S) + robot_clearance.parts(S)]
 
 
 def _floquet(S):
