@@ -34,6 +34,7 @@ import numpy as np
 from ._util import AnalysisInputError, jsonable
 
 MANIFEST = "sweep.json"
+COSTS = "cpu_s.jsonl"      # what each point cost (see sweep_cpu); not a result
 
 
 # --------------------------------------------------------------------------- executors
@@ -176,8 +177,15 @@ def _write_point(out: Path, i: int, params: dict, seed: int, outcome):
         rec = {"status": "failed", "index": i, "params": params, "seed": seed, "error": outcome[1],
                "traceback": outcome[2]}
     _atomic_write_bytes(_point_path(out, i), json.dumps(rec).encode())
-    # the point's cost beside it, not in it: results are byte-identical between runs, timings are not
-    _atomic_write_bytes(_point_path(out, i, "cpu"), f"{float(outcome[-1]):.6f}\n".encode())
+    # the point's cost beside it, not in it: results are byte-identical between runs, timings are
+    # not. One line per computed point in one file of the folder (this process is its only writer;
+    # a recomputed point's later line wins, a line cut short by a crash is skipped)
+    try:
+        with open(out / COSTS, "a") as fh:
+            fh.write(json.dumps({"index": i, "cpu_s": round(float(outcome[-1]), 6)}) + "\n")
+    except OSError as exc:
+        from flexchaos.errors import FlexchaosError
+        raise FlexchaosError(f"cannot write {out / COSTS}: {exc.strerror or exc}") from None
 
 
 def _read_point(out: Path, i: int, params=None, seed=None):
@@ -210,16 +218,21 @@ def _read_point(out: Path, i: int, params=None, seed=None):
 
 def sweep_cpu(out_dir) -> list[float]:
     """The CPU seconds each point of the sweep folder ``out_dir`` took where it was computed
-    (``time.process_time`` in its worker, ``point_NNNNN.cpu`` beside the point's record), in point
-    order; points without one are left out. What a sweep costs, whatever ran it: a pool, dask, or
-    this process."""
-    cpu = []
-    for p in sorted(Path(out_dir).glob("point_*.cpu")):
+    (``time.process_time`` in its worker; the folder's ``cpu_s.jsonl``, the last line per point),
+    in point order; points without one are left out. What a sweep costs, whatever ran it: a pool,
+    dask, or this process."""
+    by_point = {}
+    try:
+        lines = (Path(out_dir) / COSTS).read_text().splitlines()
+    except OSError:
+        return []
+    for line in lines:
         try:
-            cpu.append(float(p.read_text()))
-        except (OSError, ValueError):
+            rec = json.loads(line)
+            by_point[int(rec["index"])] = float(rec["cpu_s"])
+        except (ValueError, KeyError, TypeError):
             continue
-    return cpu
+    return [by_point[i] for i in sorted(by_point)]
 
 
 def _difference(old, new) -> str:

@@ -150,7 +150,8 @@ def test_full_disk_during_a_sweep_keeps_the_finished_points(tiny_disk):
     filler = tiny_disk / "filler"
     params = [{"r": float(r), "n": 50} for r in np.linspace(3.6, 4.0, 6)]
     run_sweep(demo_point, params[:3], tiny_disk / "warm", progress=False)
-    filler.write_bytes(b"\0" * (64 * 1024 - 24 * 1024))       # leave a few KiB
+    st = os.statvfs(tiny_disk)
+    filler.write_bytes(b"\0" * (st.f_bavail * st.f_frsize - 8 * 1024))      # leave two 4-KiB blocks
     with pytest.raises(FlexchaosError, match="No space left on device"):
         run_sweep(demo_point, params, tiny_disk / "s", progress=False)
     kept = sorted((tiny_disk / "s").glob("point_*.json"))

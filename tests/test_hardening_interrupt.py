@@ -48,7 +48,7 @@ def reference(tmp_path_factory):
 
 def _points(out):
     return {p.relative_to(out): (p.stat().st_mtime_ns, p.read_bytes())
-            for p in sorted((Path(out) / "sweeps").rglob("point_*")) if p.suffix != ".cpu"}   # .cpu: its cost
+            for p in sorted((Path(out) / "sweeps").rglob("point_*"))}
 
 
 def _timing(key: str) -> bool:
