@@ -216,13 +216,17 @@ def run_report(model="controllable_robot", backends=("fe", "exudyn", "mujoco"), 
     specs = _sweep_specs(P, sweep_names, {"model": model_ref, "model_hash": m.hash}, out, m.solver.dt)
     from . import verdict
     stab = verdict.stability_spec(preset, out) if "fe" in sims else None
-    order = ([("fe", "stability")] if stab else []) + [(n, k) for n in sweep_names for k in specs[n]]
+    # in the order the report needs them: the robot with a clearance, the stability map, the sweeps
+    order = ([("fe", "clearance_map")] if "fe" in sims else []) + ([("fe", "stability")] if stab else []) \
+        + [(n, k) for n in sweep_names for k in specs[n]]
     prefetch = None
     if jobs > 1 and scheduler is None and order:
         from ..analysis import run_sweep
+        from . import robot_clearance
         from .prefetch import Prefetch
         from .stability import stability_map
-        items = [(stability_map, (model_ref, *stab), {"jobs": jobs})] if stab else []
+        items = [(robot_clearance.for_report, (m, preset, out), {"jobs": jobs})] if "fe" in sims else []
+        items += [(stability_map, (model_ref, *stab), {"jobs": jobs})] if stab else []
         items += [(run_sweep, (func, params, folder), {"jobs": jobs, "progress": False})
                   for n in sweep_names for (_, func, params, folder) in specs[n].values()]
         prefetch = Prefetch(items, jobs)
@@ -380,8 +384,12 @@ def _run_report_body(S, m, P, preset, sims, figs, walls, out, model_ref, jobs, s
         S["assumptions"] = assumptions.for_report(m, preset, P, timer=timer)
         figs["fig5_window"] = fig5_window.fig_fig5_window(S, out, F.save, F.figure_class())
         from . import robot_clearance
-        with _Timer(walls, "fe: the robot with a clearance joint (load boundary, map)"):
+        if prefetch is not None:        # its points: computed in the background, read here
+            prefetch.wait(order.index(("fe", "clearance_map")))
+        with _Timer(walls, "fe: the robot with a clearance joint (load boundary, map)") as t:
             cm = robot_clearance.for_report(m, preset, out, jobs=jobs, scheduler=scheduler)
+            for d in sorted((out / "sweeps" / "clearance_map" / "points" / "runs").glob("*")):
+                t.workers(d)           # its map points' CPU seconds (run_sweep folders)
         if cm is not None:
             S["clearance_map"] = cm
             figs["clearance_map"] = robot_clearance.fig_clearance_map(S, out, F.save, F.figure_class())
@@ -390,8 +398,8 @@ def _run_report_body(S, m, P, preset, sims, figs, walls, out, model_ref, jobs, s
             S["backends"][name]["rosenstein_sensitivity"] = verdict.rosenstein_sensitivity(
                 ds, t_transient=P.t_transient, quick=preset == "smoke")
     if "fe" in sims:     # fe's stability map (a sweep: the prefetch may have computed it)
-        if prefetch is not None and order and order[0] == ("fe", "stability"):
-            prefetch.wait(0)
+        if prefetch is not None and ("fe", "stability") in order:
+            prefetch.wait(order.index(("fe", "stability")))
         verdict.stability(S, preset, model_ref, out, jobs=jobs, scheduler=scheduler, timer=timer, sim=sims["fe"])
         figs["stability"] = verdict.fig_stability(S, out, F.save, F.figure_class())
 
