@@ -78,16 +78,12 @@ class Prefetch:
 
     def stop(self):
         """End the background process and its sweep workers (its own process group)."""
-        if self._proc.is_alive():
+        for sig, fallback in ((signal.SIGTERM, self._proc.terminate), (signal.SIGKILL, self._proc.kill)):
+            if not self._proc.is_alive():
+                break
             try:
-                os.killpg(self._proc.pid, signal.SIGTERM)
+                os.killpg(self._proc.pid, sig)
             except (ProcessLookupError, PermissionError):
-                self._proc.terminate()
+                fallback()
             self._proc.join(timeout=10)
-            if self._proc.is_alive():
-                try:
-                    os.killpg(self._proc.pid, signal.SIGKILL)
-                except (ProcessLookupError, PermissionError):
-                    self._proc.kill()
-                self._proc.join(timeout=10)
         self._done.close()

@@ -14,7 +14,7 @@ from __future__ import annotations
 import json
 import os
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -84,15 +84,6 @@ PRESETS = {
                         "fe": {"dt": 1e-3, "t_transient": 5.0, "t_total": 60.0, "renorm_interval": 0.5},
                         "other": {"dt": None, "t_transient": 5.0, "t_total": 30.0, "renorm_interval": 0.5}},
                     sweep_backends=("fe", "exudyn", "mujoco"), n_surrogates=39, zero_one_periods=1000),
-    # denser sweeps: 200-s records, 32 excitation frequencies down to 0.005 Hz with 40 periods each,
-    # the 30 x 30 Floquet map; fe alone takes a few minutes, exudyn and mujoco hours
-    "paper-dense": Preset(t_end=200.0, t_transient=20.0, radii=(0.01, 0.03, 0.05, 0.07, 0.09, 0.11, 0.13),
-                          omegas=(0.25, 0.5, 0.75, 1.0, 1.25, 1.5708, 1.75, 2.0, 2.5, 3.0), n_poses=16,
-                          bif_freqs=tuple(np.round(np.linspace(0.005, 0.16, 32), 4)), bif_samples=40,
-                          benettin={
-                              "fe": {"dt": 1e-3, "t_transient": 5.0, "t_total": 60.0, "renorm_interval": 0.5},
-                              "other": {"dt": None, "t_transient": 5.0, "t_total": 30.0, "renorm_interval": 0.5}},
-                          sweep_backends=("fe", "exudyn", "mujoco"), n_surrogates=39, zero_one_periods=1000),
     # a tiny run of every part, for the tests
     "smoke": Preset(t_end=8.0, t_transient=2.0, radii=(0.03, 0.05), omegas=(1.0, 1.5708), n_poses=3,
                     bif_freqs=(0.1, 0.16), bif_samples=3,
@@ -100,6 +91,11 @@ PRESETS = {
                               "other": {"dt": None, "t_transient": 1.0, "t_total": 2.0, "renorm_interval": 0.5}},
                     n_surrogates=9, zero_one_periods=30),  # 30 periods: the 'too short' path
 }
+
+# denser sweeps: 200-s records, 32 excitation frequencies down to 0.005 Hz with 40 periods each,
+# the 30 x 30 Floquet map (verdict.SETTINGS); fe alone takes a few minutes, exudyn and mujoco hours
+PRESETS["paper-dense"] = replace(PRESETS["paper"], bif_freqs=tuple(np.round(np.linspace(0.005, 0.16, 32), 4)),
+                                 bif_samples=40, sweep_t_end=None)
 
 
 class _Timer:
@@ -415,8 +411,6 @@ def _run_report_body(S, m, P, preset, sims, figs, walls, out, model_ref, jobs, s
                 t.workers(folder)
                 sw[name][key] = run_sweep(func, params, folder, jobs=jobs, scheduler=scheduler, progress=True)
         S["backends"][name]["sweeps"] = _sweep_summary(sw[name], P)
-    if prefetch is not None:
-        prefetch.stop()
     figs.update(F.sweeps(sw, P, out))
 
     # 5. verdict, provenance, output
@@ -533,21 +527,21 @@ def _sweep_specs(P, names, base, out, dt) -> dict:
     specs = {}
     for name in names:
         b = {**base, "backend": name}
-        d = {"f1_R": ("f1 along the trajectory vs R", tasks.f1_along_trajectory,
+        # key: (label, folder name, task, params)
+        d = {"f1_R": ("f1 along the trajectory vs R", "f1_R", tasks.f1_along_trajectory,
                       [{**b, "radius": float(R), "n_poses": P.n_poses} for R in P.radii]),
-             "mle_R": ("exponents vs R", tasks.chaos_indicators,
+             "mle_R": ("exponents vs R", "mle_R", tasks.chaos_indicators,
                        [{**b, "radius": float(R), "t_end": t_sweep, "t_transient": P.t_transient} for R in P.radii]),
              # at least MIN_PERIODS trajectory periods after the transient, so that slow motions leave
              # Rosenstein enough samples beyond its temporal exclusion (one mean period)
-             "mle_w": ("exponents vs ω", tasks.chaos_indicators,
+             "mle_w": ("exponents vs ω", "mle_w", tasks.chaos_indicators,
                        [{**b, "omega": float(w), "t_end": max(t_sweep, P.t_transient + MIN_PERIODS * 2 * np.pi / w),
                          "t_transient": P.t_transient} for w in P.omegas]),
-             "bif": ("bifurcation over the excitation frequency", tasks.bifurcation_point,
+             "bif": ("bifurcation over the excitation frequency", "bifurcation", tasks.bifurcation_point,
                      [{**b, "frequency_hz": float(f), "transient_periods": P.bif_transient_periods(f),
                        "samples": P.bif_samples, "dt": dt} for f in P.bif_freqs])}
-        folder_label = {"f1_R": "f1_R", "mle_R": "mle_R", "mle_w": "mle_w", "bif": "bifurcation"}
-        specs[name] = {k: (label, func, params, out / "sweeps" / f"{name}_{folder_label[k]}-{_digest(params)}")
-                       for k, (label, func, params) in d.items()}
+        specs[name] = {k: (label, func, params, out / "sweeps" / f"{name}_{folder}-{_digest(params)}")
+                       for k, (label, folder, func, params) in d.items()}
     return specs
 
 

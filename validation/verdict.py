@@ -27,13 +27,11 @@ SETTINGS = {
               # 20 x 20: a third of the preset's 10 minutes went to 30 x 30 (227 s CPU); "paper-dense" has it
               "map": {"n_radii": 20, "n_omegas": 20, "w_range": (0.1, 60.0)},
               "closure": {"radius": 0.1, "w_range": (20.0, 60.0)}},
-    "paper-dense": {"other": {"n_dirs": 6, "n_iter": 6, "t_transient": 20.0},
-                    "map": {"n_radii": 30, "n_omegas": 30, "w_range": (0.1, 60.0)},
-                    "closure": {"radius": 0.1, "w_range": (20.0, 60.0)}},
     "smoke": {"other": {"n_dirs": 2, "n_iter": 2, "t_transient": 4.0},
               "map": {"n_radii": 2, "n_omegas": 2, "w_range": (30.0, 60.0)},
               "closure": None},
 }
+SETTINGS["paper-dense"] = {**SETTINGS["paper"], "map": {"n_radii": 30, "n_omegas": 30, "w_range": (0.1, 60.0)}}
 # a preset without settings here (e.g. one made up in a test) gets the cheapest FD and no map
 DEFAULT = {"other": SETTINGS["smoke"]["other"], "map": None, "closure": None}
 
