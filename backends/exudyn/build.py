@@ -30,8 +30,15 @@ displacement is e = r_journal − r_bearing) whose Python ``springForceUserFunct
 contact force of :mod:`flexchaos.backends.contact` (:class:`Clearance`); the impact's approach
 velocity is committed before every step by the pre-step hooks (``System.hooks``).
 
-A ``rigid`` member must carry a motor clamp: it gets no cable elements, and joints on its
-points attach to the motor's hub body (``MarkerBodyPosition`` at the point's hub-frame position).
+A ``rigid`` member gets no cable elements. Clamped to a motor it is the motor's hub body, and
+joints on its points attach to the hub (``MarkerBodyPosition`` at the point's hub-frame position).
+Without a motor (the all-rigid ``clearance_slider_crank``'s rod) it is a rigid body of its own
+(``NodeRigidBody2D`` at its centre of mass, angle the member's, + ``ObjectRigidBody2D`` with the
+member's mass and centroidal inertia, the hinge masses of ideal joints on its points folded in as
+point masses; gravity as a ``LoadForceVector`` at the centre of mass), started on the rigid
+motion with its velocity; its pins are ``RevoluteJoint2D`` on ``MarkerBodyPosition`` markers, an
+ideal slider on one of its points an ``ObjectJointPrismatic2D`` (the point on the axis, rotation
+free), a clearance slider's journal the body point. ``rigid`` joints on it are refused.
 
 Loads and damping: gravity as ``LoadMassProportional`` on every element and ``LoadForceVector``
 on the hinge masses (``ObjectMassPoint2D`` on the pin nodes). Rayleigh damping C = αM + βK: the
@@ -77,6 +84,7 @@ class System:
     beam_nodes: list = field(default_factory=list)      # beam node numbers (in order)
     hub_nodes: dict = field(default_factory=dict)       # motor name -> hub node number
     blocks: dict = field(default_factory=dict)          # clearance slider -> its block's node number
+    rigid_bodies: dict = field(default_factory=dict)    # unclamped rigid member -> (node, body, centroid [m])
     n_elements: int = 0
     damping_object: int | None = None                   # the GenericODE2 of the αM term
     damping_matrix: np.ndarray | None = None           # its matrix αM (dense; Exudyn gets it sparse)
@@ -251,8 +259,16 @@ def build_system(model: RobotModel, linkage, motion, *, refine: int = 2, motor_o
         sysm.member_elements[m.name] = els
         sysm.n_elements += len(els)
 
+    for m in model.members:
+        if m.rigid and m.name not in clamped_members(model):
+            sysm.rigid_bodies[m.name] = _add_rigid_body(mbs, model, m, linkage, motion.linkage, g)
+
     def node_marker(ref):
         member, s = parse_point(ref)
+        if member in sysm.rigid_bodies:
+            node, body, xc = sysm.rigid_bodies[member]
+            x = s * model.member(member).length - xc
+            return mbs.AddMarker(eii.MarkerBodyPosition(bodyNumber=body, localPosition=[x, 0.0, 0.0]))
         if member in rigid_members:
             body, s0 = hub_of[member]
             x = (s - s0) * model.member(member).length
@@ -295,15 +311,25 @@ def build_system(model: RobotModel, linkage, motion, *, refine: int = 2, motor_o
             if min(ax, abs(ax - 90.0), 180.0 - ax) > 1e-9:
                 raise SimulationError(f"exudyn: slider {j.name!r}: only axes along x or y are supported, got {j.axis_deg} deg")
             comp = 1 if abs(ax - 90.0) > 1e-9 else 0
+            if j.clearance is None and parse_point(j.a)[0] in sysm.rigid_bodies:
+                # the body point on the axis through the ground point, rotation free (the ground
+                # marker is marker 1: the constraint's normal is in its frame, fixed)
+                normal = [0.0, 1.0, 0.0] if comp == 1 else [1.0, 0.0, 0.0]
+                p = model.linkage.ground_points[j.ground]
+                mg = mbs.AddMarker(eii.MarkerBodyRigid(bodyNumber=ground, localPosition=[p[0], p[1], 0.0]))
+                member, s_j = parse_point(j.a)
+                node, body, xc = sysm.rigid_bodies[member]
+                mr = mbs.AddMarker(eii.MarkerBodyRigid(bodyNumber=body, localPosition=[s_j * model.member(member).length - xc, 0.0, 0.0]))
+                mbs.AddObject(eii.ObjectJointPrismatic2D(markerNumbers=[mr, mg], axisMarker0=[1.0, 0.0, 0.0],
+                                                         normalMarker1=normal, constrainRotation=False))
+                continue
             if j.clearance is None:
                 mk = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=sysm.node_of(j.a), coordinate=comp))
                 mbs.AddObject(eii.ObjectConnectorCoordinate(markerNumbers=[ground_coord, mk]))
                 continue
             # the block: a mass point on the axis through the journal's start, moving with its
             # rigid velocity along the axis
-            member, s_j = parse_point(j.a)
-            i = [abs(st - s_j) < 1e-12 for st in stations[member]].index(True)
-            p0, v0 = rigid[member][0][0][i, :2], rigid[member][1][0][i, :2]
+            p0, v0 = (x[0] for x in motion.linkage.point(j.a)[:2])
             e_ax = np.zeros(2)
             e_ax[1 - comp] = 1.0
             block = mbs.AddNode(eii.NodePoint2D(referenceCoordinates=list(map(float, p0)),
@@ -318,6 +344,9 @@ def build_system(model: RobotModel, linkage, motion, *, refine: int = 2, motor_o
             sysm.blocks[j.name] = block
             add_clearance(j, mb, node_marker(j.a))
         elif j.type == "rigid":
+            if any(parse_point(r)[0] in sysm.rigid_bodies for r in (j.a, j.b)):
+                raise UnsupportedFeature(f"exudyn: rigid joint {j.name!r} on an unclamped rigid member: a rigid member "
+                                         "without a motor is built as a rigid body with pins and sliders only")
             mbs.AddObject(eii.ObjectJointGeneric(markerNumbers=[rigid_marker(j.a, np.radians(j.angle_deg)),
                                                                 rigid_marker(j.b)],
                                                  constrainedAxes=[1, 1, 0, 0, 0, 1]))
@@ -353,9 +382,11 @@ def build_system(model: RobotModel, linkage, motion, *, refine: int = 2, motor_o
             mass = model.hinge_mass(j)
             if j.type == "slider" and j.clearance is not None:
                 continue                      # the block carries it
+            if parse_point(_mass_point(j))[0] in sysm.rigid_bodies:
+                continue                      # folded into the rigid body
             if mass > 0:
                 # a clearance pin's bearing mass sits on its bearing side (point b), as in fe
-                n = sysm.node_of(j.b if j.type == "pin" and j.clearance is not None else j.a)
+                n = sysm.node_of(_mass_point(j))
                 mbs.AddObject(eii.ObjectMassPoint2D(nodeNumber=n, mass=mass))
                 if any(g):
                     mk = mbs.AddMarker(eii.MarkerNodePosition(nodeNumber=n))
@@ -366,6 +397,55 @@ def build_system(model: RobotModel, linkage, motion, *, refine: int = 2, motor_o
     if alpha > 0:
         _add_mass_damping(sysm, alpha, rigid_velocity)
     return sysm
+
+
+def clamped_members(model) -> set:
+    """The members a motor clamps (a rigid one becomes its hub body)."""
+    return {parse_point(j.a)[0] for j in model.linkage.joints if j.type == "motor"}
+
+
+def _mass_point(j) -> str:
+    """Where a joint's hinge mass sits: a clearance pin's on its bearing side (point b), as in fe;
+    every other joint's on point a."""
+    return j.b if j.type == "pin" and j.clearance is not None else j.a
+
+
+def rigid_body_inertia(model, m) -> tuple[float, float, float]:
+    """(mass, centroid [m from the start], centroidal inertia) of an unclamped rigid member with the
+    hinge masses of the joints on its points (a clearance slider's block excepted) as point masses:
+    the member's own as fe takes them (mass ρA·L, centroid at mid-length and inertia of the mass
+    distribution where the model gives none)."""
+    mass = model.mass_per_length(m) * m.length
+    xc = m.centroid if m.centroid is not None else 0.5 * m.length
+    J = (m.inertia if m.inertia is not None
+         else model.mass_per_length(m) * m.length ** 3 / 12.0 * (1 + 4 * m.density_shape() / 15))
+    points = [(mass, xc, J)]
+    for j in model.linkage.joints:
+        if j.type == "slider" and j.clearance is not None:
+            continue
+        mj = model.hinge_mass(j)
+        member, s = parse_point(_mass_point(j)) if j.a is not None else (None, 0.0)
+        if mj > 0 and member == m.name:
+            points.append((mj, s * m.length, 0.0))
+    M = sum(p[0] for p in points)
+    x = sum(p[0] * p[1] for p in points) / M
+    return M, x, sum(p[2] + p[0] * (p[1] - x) ** 2 for p in points)
+
+
+def _add_rigid_body(mbs, model, m, linkage, lmotion, g):
+    """An unclamped rigid member as a rigid body at its centre of mass, on the rigid motion at the
+    motion's first sample: (node, body, centroid)."""
+    mass, xc, J = rigid_body_inertia(model, m)
+    b, lay = linkage.body_of[m.name], linkage.layout[m.name]
+    p, v, _ = (x[0] for x in lmotion.point_local(b, lay.local(xc / m.length)))
+    phi, w, _ = (float(x[0]) for x in lmotion.member_angle(m.name))
+    node = mbs.AddNode(eii.NodeRigidBody2D(referenceCoordinates=[float(p[0]), float(p[1]), phi],
+                                           initialVelocities=[float(v[0]), float(v[1]), w]))
+    body = mbs.AddObject(eii.ObjectRigidBody2D(nodeNumber=node, mass=mass, inertia=J))
+    if any(g):
+        mk = mbs.AddMarker(eii.MarkerBodyPosition(bodyNumber=body, localPosition=[0.0, 0.0, 0.0]))
+        mbs.AddLoad(eii.LoadForceVector(markerNumber=mk, loadVector=[mass * g[0], mass * g[1], 0.0]))
+    return node, body, xc
 
 
 def beam_coordinate_index(sysm: System) -> np.ndarray:

@@ -35,7 +35,7 @@ from ...results import contact_variables, modes_dataset, response_dataset
 from ..base import DIVERGENCE_BOUND, RunSettings, Simulator
 from ..damping import delivered
 from ..stations import member_stations
-from .build import build_system, rigid_node_states
+from .build import build_system, clamped_members, rigid_node_states
 
 _CFG = exu.ConfigurationType
 
@@ -97,13 +97,14 @@ class ExudynSimulator(Simulator):
         self.relative_mass_damping = bool(relative_mass_damping)
         if not (math.isfinite(float(divergence_bound)) and float(divergence_bound) > 0):
             raise SimulationError(f"exudyn: divergence_bound must be a positive number, got {divergence_bound}")
-        clamped = {parse_point(j.a)[0] for j in model.linkage.joints if j.type == "motor"}
-        free = sorted(m.name for m in model.members if m.rigid and m.name not in clamped)
-        if free:
+        clamped = clamped_members(model)
+        free = {m.name for m in model.members if m.rigid and m.name not in clamped}
+        bad = [j for j in model.linkage.joints if j.type == "rigid" and {parse_point(r)[0] for r in (j.a, j.b)} & free]
+        if bad:
             raise UnsupportedFeature(
-                f"backend 'exudyn' cannot build model {model.name!r}: rigid member "
-                + ", ".join(repr(f) for f in free) + " must be clamped to a motor (a rigid member becomes its "
-                "motor's hub body; a free rigid body is not built)")
+                f"backend 'exudyn' cannot build model {model.name!r}: rigid joint "
+                + ", ".join(f"{j.name!r} ({j.a} - {j.b})" for j in bad) + " welds an unclamped rigid member (a rigid "
+                "member without a motor is a rigid body with pins and sliders; a weld to it is not built)")
         self.alpha, self.beta = model.damping.coefficients()
         self.stations = member_stations(model, self.refine)
 
@@ -242,7 +243,7 @@ class ExudynSimulator(Simulator):
     def _simulate(self, settings: RunSettings, progress: bool) -> xr.Dataset:
         motion, k, sysm = self.prepare(settings)
         mbs = sysm.mbs
-        tip = sysm.node_of(self.tool)
+        tip = self._tool_node(sysm)
         sensors = [mbs.AddSensor(exu.itemInterface.SensorNode(nodeNumber=tip, storeInternal=True, writeToFile=False,
                                                               outputVariableType=ov))
                    for ov in (exu.OutputVariableType.Coordinates, exu.OutputVariableType.Coordinates_t,
@@ -265,6 +266,13 @@ class ExudynSimulator(Simulator):
             bar.close()
         data = [np.asarray(mbs.GetSensorStoredData(sn)) for sn in sensors]
         return self.response(settings, motion, k, sysm, data)
+
+    def _tool_node(self, sysm) -> int:
+        """The node whose sensors give the tool point: its beam node, or an unclamped rigid tool
+        member's body node (the point follows from the body's pose)."""
+        if self.tool_member in sysm.rigid_bodies:
+            return sysm.rigid_bodies[self.tool_member][0]
+        return sysm.node_of(self.tool)
 
     def _watch(self, sysm, settings, bar):
         """Progress from Exudyn's pre-step user function (at most every 0.2 s of wall time),
@@ -307,17 +315,28 @@ class ExudynSimulator(Simulator):
                                        "(backends/contact.py normal_law), approach velocity committed before every step",
                             "contact_user_function_calls": int(sum(c.calls for c in sysm.contacts)),
                             "jacobian": "numerical (Exudyn's, for the user function)"}
-        tip = sysm.node_of(self.tool)
+        tip = self._tool_node(sysm)
         ref = np.asarray(sysm.mbs.GetNodeParameter(tip, "referenceCoordinates"), float)
         q = ref + data[0][:, 1:]
         v, a = data[1][:, 1:], data[2][:, 1:]
-        sx, sy, sxd, syd, sxdd, sydd = q[:, 2], q[:, 3], v[:, 2], v[:, 3], a[:, 2], a[:, 3]
-        n2 = sx**2 + sy**2
-        cross_d = sx * syd - sy * sxd
-        ang_rate = cross_d / n2
-        ang_acc = (sx * sydd - sy * sxdd) / n2 - 2 * (sx * sxd + sy * syd) * cross_d / n2**2
-        data_out = self.elastic_response(motion, np.c_[q[:, :2], np.arctan2(sy, sx)], np.c_[v[:, :2], ang_rate],
-                                         np.c_[a[:, :2], ang_acc], every=k)
+        if self.tool_member in sysm.rigid_bodies:
+            # the tool point of a rigid body: r = R(φ) (x, 0) from its centre of mass
+            member, s_t = parse_point(self.tool)
+            x = s_t * self.model.member(member).length - sysm.rigid_bodies[member][2]
+            phi, w, al = q[:, 2], v[:, 2], a[:, 2]
+            rx, ry = x * np.cos(phi), x * np.sin(phi)
+            pos = q[:, :2] + np.c_[rx, ry]
+            vel = v[:, :2] + np.c_[-w * ry, w * rx]
+            acc = a[:, :2] + np.c_[-al * ry - w**2 * rx, al * rx - w**2 * ry]
+            data_out = self.elastic_response(motion, np.c_[pos, phi], np.c_[vel, w], np.c_[acc, al], every=k)
+        else:
+            sx, sy, sxd, syd, sxdd, sydd = q[:, 2], q[:, 3], v[:, 2], v[:, 3], a[:, 2], a[:, 3]
+            n2 = sx**2 + sy**2
+            cross_d = sx * syd - sy * sxd
+            ang_rate = cross_d / n2
+            ang_acc = (sx * sydd - sy * sxdd) / n2 - 2 * (sx * sxd + sy * syd) * cross_d / n2**2
+            data_out = self.elastic_response(motion, np.c_[q[:, :2], np.arctan2(sy, sx)], np.c_[v[:, :2], ang_rate],
+                                             np.c_[a[:, :2], ang_acc], every=k)
         self.check_divergence(t, data_out)
         s = self.provenance(settings, motion, solver="Exudyn SolveDynamic, index-3 generalized-alpha",
                             spectral_radius=self.rho_inf, internal_step=self.internal_step(settings),
@@ -335,9 +354,13 @@ class ExudynSimulator(Simulator):
     def dynamical_system(self, *, radius=None, omega=None, t_end=None, dt=None, method=None):
         settings = self.run_settings(radius=radius, omega=omega, t_end=t_end, dt=dt, method=method)
         motion, _, sysm = self.prepare(settings)
-        # the lowest elastic frequency (with clearance joints the free journals add zero modes)
-        f = self.modes(n=2 + 2 * len(sysm.contacts)).frequency_hz.values
-        w1 = 2 * np.pi * float(f[f > 1e-3 * f.max()].min())
+        # the lowest elastic frequency (with clearance joints the free journals add zero modes); a
+        # model of rigid members only has none: the motor's speed stands for it, as in fe and mujoco
+        if all(m.rigid for m in self.model.members):
+            w1 = float(getattr(self.model.trajectory, "omega", 1.0) or 1.0)
+        else:
+            f = self.modes(n=2 + 2 * len(sysm.contacts)).frequency_hz.values
+            w1 = 2 * np.pi * float(f[f > 1e-3 * f.max()].min())
         return ExudynSystem(self, settings, sysm, w1)
 
 
