@@ -205,13 +205,88 @@ def test_exudyn_system_carries_the_impact_memory():
     _assert_restores_bit_for_bit(system)
 
 
+# ---------------------------------------------------------------- exudyn's all-rigid benchmark
+def _rigid_benchmark(config=None):
+    """models/clearance_slider_crank with the slider's clearance changed (``config``) or removed
+    (``None``: the ideal rigid slider-crank)."""
+    d = load_model("clearance_slider_crank").model_dump(mode="json")
+    slider = d["linkage"]["joints"][2]
+    slider["clearance"] = None if config is None else {**slider["clearance"], **config}
+    return validate_model(d)
+
+
+def _period():
+    return 2 * np.pi / load_model("clearance_slider_crank").trajectory.omega
+
+
 @pytest.mark.exudyn
-def test_exudyn_refuses_a_free_rigid_member():
-    """The all-rigid benchmark (Flores & Ambrósio 2004): its rod is rigid and not clamped."""
+def test_exudyn_rigid_body_follows_the_ideal_rigid_slider_crank():
+    """The unclamped rigid rod as an Exudyn rigid body, pinned to the crank and held on the slider
+    axis (no clearance): the mechanism has no degree of freedom left, and the rod end (the slider
+    position) and the rod angle follow the shared rigid kinematics (models.motion) to the
+    constraints' round-off (measured over a revolution: 2e-14 m, 2e-13 rad)."""
     need("exudyn")
-    from flexchaos.errors import UnsupportedFeature
-    with pytest.raises(UnsupportedFeature, match="rigid member 'rod' must be clamped to a motor"):
-        backends.create("exudyn", load_model("clearance_slider_crank"))     # up front, not at simulate
+    T = _period()
+    ds = backends.create("exudyn", _rigid_benchmark(None)).simulate(t_end=T / 2, dt=T / 200)
+    assert float(np.abs(ds.rigid_x).max()) > 0.1                      # the slider moves (0.13 ... 0.17 m)
+    assert float(np.abs(ds.x).max()) < 1e-10 and float(np.abs(ds.y).max()) < 1e-10
+    assert float(np.abs(ds.rz).max()) < 1e-10
+
+
+@pytest.mark.exudyn
+def test_exudyn_all_rigid_benchmark_first_impacts_are_the_references():
+    """The chaotic control (c = 0.5 mm, 5000 rpm) over one revolution from the centred journal:
+    the first three impacts, before the rattling amplifies round-off, against the reference ODE
+    (validation/clearance_reference.py, located contact starts). Measured: start times within
+    1e-7 s (1.6e-4 of the third's), v⁻ within 3e-4, peak forces within 2e-3; the bounds are
+    those of fe at the same internal step against the same reference (docs/clearance.md: 1e-3,
+    2.5e-3, 2.8e-3 for the second impact at 1e-6 ... 2.5e-6 s: the located reference against
+    unlocated steps of 1.25e-6 s)."""
+    need("exudyn")
+    from flexchaos.validation.clearance_chaos import CHAOTIC, ReferenceSource
+    T = _period()
+    ds = backends.create("exudyn", _rigid_benchmark(CHAOTIC)).simulate(t_end=T, dt=T / 200)
+    ref = ReferenceSource(CHAOTIC).ref.run(T, T / 200).impacts          # (t, v⁻, ., ., F_max)
+    assert ds.sizes["impact"] >= 20 and len(ref) >= 20                  # rattling (measured 31 and 28)
+    t, v, f = (ds[k].values[:3] for k in ("impact_time", "impact_velocity", "impact_peak_force"))
+    np.testing.assert_allclose(t, ref[:3, 0], rtol=1e-3)
+    np.testing.assert_allclose(v, ref[:3, 1], rtol=3e-3)
+    np.testing.assert_allclose(f, ref[:3, 4], rtol=5e-3)
+
+
+@pytest.mark.exudyn
+def test_exudyn_all_rigid_benchmark_periodic_control_is_the_references():
+    """The periodic control (c = 0.05 mm): the same four impacts in the first revolution as the
+    reference (measured within 6e-7 s), then the journal stays on the wall; the third
+    revolution's mean, least and largest normal force within 1 %, 3 % and 1 % of the
+    reference's (measured 0.4 %, 1.2 %, 0.1 %: the two are still settling, both to the long-run
+    mean of 1481 N). Not chaotic, so the comparison is of one trajectory."""
+    need("exudyn")
+    from flexchaos.validation.clearance_chaos import PERIODIC, ReferenceSource
+    T = _period()
+    ds = backends.create("exudyn", _rigid_benchmark(PERIODIC)).simulate(t_end=3 * T, dt=T / 200)
+    run = ReferenceSource(PERIODIC).ref.run(3 * T, T / 200)
+    np.testing.assert_allclose(ds.impact_time.values, run.impacts[:, 0], atol=2e-6)
+    fn, delta = ds.contact_fn.values[:, 0], ds.contact_delta.values[:, 0]
+    assert (delta[201:] > 0).all() and (run.delta[201:] > 0).all()      # revolutions 2 and 3 on the wall
+    last = slice(401, 601)
+    assert fn[last].mean() == pytest.approx(run.fn[last].mean(), rel=0.01)
+    assert fn[last].min() == pytest.approx(run.fn[last].min(), rel=0.03)
+    assert fn[last].max() == pytest.approx(run.fn[last].max(), rel=0.01)
+
+
+@pytest.mark.exudyn
+def test_exudyn_refuses_what_the_rigid_body_cannot_carry():
+    """Friction on the all-rigid benchmark's clearance (named with its coefficient) and a weld
+    (``rigid`` joint) to an unclamped rigid member are refused, not built otherwise."""
+    need("exudyn")
+    with pytest.raises(UnsupportedFeature, match=r"clearance joint 'slider' has friction 0.1"):
+        backends.create("exudyn", _rigid_benchmark({"friction": 0.1})).simulate(t_end=1e-4, dt=1e-5)
+    d = load_model("clearance_slider_crank").model_dump(mode="json")
+    d["members"].append({"name": "arm", "length": 0.05, "mass": 0.1, "rigid": True})
+    d["linkage"]["joints"].append({"name": "weld", "type": "rigid", "a": "rod.end", "b": "arm.start", "angle_deg": 90.0})
+    with pytest.raises(UnsupportedFeature, match=r"rigid joint 'weld' \(rod.end - arm.start\) welds an unclamped"):
+        backends.create("exudyn", validate_model(d))                   # up front, not at simulate
 
 
 @pytest.mark.mujoco
