@@ -276,6 +276,28 @@ def test_exudyn_all_rigid_benchmark_periodic_control_is_the_references():
 
 
 @pytest.mark.exudyn
+def test_exudyn_system_sample_is_the_simulation_at_the_sampled_steps():
+    """sample() (the strided record of the bench's long runs) is one solver run with the
+    connectors' sensors: on the all-rigid benchmark at 200 output steps per revolution (48
+    internal contact steps each), every 5th sample and the impact table equal the response's
+    bit for bit."""
+    need("exudyn")
+    T = _period()
+    sim = backends.create("exudyn", load_model("clearance_slider_crank"))
+    dt = T / 200
+    ds = sim.simulate(t_end=100 * dt, dt=dt)
+    rec = sim.dynamical_system(t_end=100 * dt, dt=dt).sample(100 * dt, 5)
+    k = np.arange(5, 101, 5)
+    np.testing.assert_allclose(rec["t"], ds.time.values[k], rtol=0, atol=1e-15)
+    for key in ("ex", "ey", "delta", "fn"):
+        np.testing.assert_array_equal(rec[key][:, 0], ds[f"contact_{key}"].values[k, 0])
+    cols = ("impact_joint", "impact_time", "impact_velocity", "impact_peak_force")
+    imp = np.column_stack([ds[c].values for c in cols])
+    assert len(imp) >= 10
+    np.testing.assert_array_equal(rec["impacts"][:, :4], imp)
+
+
+@pytest.mark.exudyn
 def test_exudyn_refuses_what_the_rigid_body_cannot_carry():
     """Friction on the all-rigid benchmark's clearance (named with its coefficient) and a weld
     (``rigid`` joint) to an unclamped rigid member are refused, not built otherwise."""

@@ -69,9 +69,10 @@ SLIDER_CRANK_REFERENCE = ("exudyn", {"refine": 8}, 400)   # converged nonlinear 
 # step). The clearance case has one level, the chaos indicators' record lengths
 # (validation/clearance_chaos.Settings); fe at 6000 steps per revolution (2e-6 s: its first
 # impact within 6e-5 of the exact equations, docs/clearance.md) and once (geometric stiffness
-# means nothing for rigid links); mujoco at 200 output steps per revolution (its internal step is
-# the contact step, 1e-6 s: 60 per output step; the records are sampled at 200 per revolution).
-CASE_LEVELS = {"clearance_slider_crank": {"fe": [({}, 6000)], "exudyn": [({}, None)], "mujoco": [({}, 200)]}}
+# means nothing for rigid links); mujoco and exudyn at 200 output steps per revolution (their
+# internal step is the contact step: mujoco 1e-6 s, 60 per output step; exudyn 1.25e-6 s, 48; the
+# records are sampled at 200 per revolution).
+CASE_LEVELS = {"clearance_slider_crank": {"fe": [({}, 6000)], "exudyn": [({}, 200)], "mujoco": [({}, 200)]}}
 
 
 def log(msg):

@@ -361,7 +361,15 @@ class ExudynSimulator(Simulator):
         else:
             f = self.modes(n=2 + 2 * len(sysm.contacts)).frequency_hz.values
             w1 = 2 * np.pi * float(f[f > 1e-3 * f.max()].min())
-        return ExudynSystem(self, settings, sysm, w1)
+        # the contacts' sensors for sample() (inactive in advance(); added before the first solve,
+        # since assembling again would reset the state)
+        sensors = [sysm.mbs.AddSensor(exu.itemInterface.SensorObject(objectNumber=c.connector, storeInternal=True,
+                                                                     writeToFile=False, outputVariableType=ov))
+                   for c in sysm.contacts
+                   for ov in (exu.OutputVariableType.Displacement, exu.OutputVariableType.Force)]
+        if sensors:
+            sysm.mbs.Assemble()
+        return ExudynSystem(self, settings, sysm, w1, sensors)
 
 
 class ExudynSystem:
@@ -376,8 +384,9 @@ class ExudynSystem:
     accelerations are recomputed at each restart). The distance weights are 1 for positions and
     1/ω1 for rates; admissible perturbations lie in the nullspace of the constraint Jacobian."""
 
-    def __init__(self, sim: ExudynSimulator, settings: RunSettings, sysm, omega1: float):
+    def __init__(self, sim: ExudynSimulator, settings: RunSettings, sysm, omega1: float, sensors=()):
         self.sim, self.settings, self.sysm, self.omega1 = sim, settings, sysm, omega1
+        self.sensors = list(sensors)
         self.mbs, self.sd = sysm.mbs, sysm.mbs.systemData
         self.n = self.sd.ODE2Size()
         self.nm = 3 * len(sysm.contacts)
@@ -405,6 +414,47 @@ class ExudynSystem:
         x = self.get_state()[:2 * self.n]
         if not np.all(np.isfinite(x)) or np.abs(x).max() > 1e3:
             raise DivergenceError(f"exudyn: the state blew up at t = {self.time:.6g} s", t=self.time)
+
+    def sample(self, duration: float, every: int) -> dict:
+        """Advance by ``duration`` as one solver run (as ``advance``) and sample the contact
+        variables after every ``every`` output steps (``dt`` of the run) from the connectors'
+        sensors, as ``simulate`` records them: a strided response for records too long for one.
+        Returns ``t`` (m,), ``ex``, ``ey``, ``delta``, ``fn`` (m, joints) and ``impacts``, the rows
+        (:data:`flexchaos.results.IMPACT_VARS`) of the impacts that started in the span."""
+        dt, every = self.settings.dt, int(every)
+        steps = int(round(duration / dt))
+        if not self.sensors:
+            raise SimulationError("exudyn: sample() needs clearance joints (it samples their contact variables)")
+        if steps < 1 or abs(steps * dt - duration) > 1e-9 * max(1.0, duration) or every < 1 or steps % every:
+            raise SimulationError(f"exudyn: sample({duration}, every={every}) needs a whole number of samples of "
+                                  f"{every} output steps of {dt:g} s")
+        m, cs = steps // every, self.sysm.contacts
+        for c in cs:
+            c._open = -1                          # impacts are recorded from their start in the span
+        n0 = [len(c.impacts) for c in cs]
+        s = self.sim.solver_settings(self.settings, t_start=self.time, duration=steps * dt)
+        s.solution.sensors.writePeriod = every * dt * (1.0 - 1e-7)
+        self.sysm.set_time(self.time)
+        self.sim._solve(self.mbs, s, self.time)
+        t = self.time + every * dt * np.arange(1, m + 1)
+        self.time += steps * dt
+        out = {"t": t, **{key: np.zeros((m, len(cs))) for key in ("ex", "ey", "delta", "fn")}}
+        h = self.sim.internal_step(self.settings)
+        for i, c in enumerate(cs):
+            e, f = (np.asarray(self.mbs.GetSensorStoredData(sn)) for sn in self.sensors[2 * i: 2 * i + 2])
+            j = np.clip(np.searchsorted(e[:, 0], t - 0.01 * h), 0, len(e) - 1)
+            if np.abs(e[j, 0] - t).max() > 0.01 * h:
+                raise SimulationError(f"exudyn: sensor samples do not match the sampling grid (worst offset "
+                                      f"{np.abs(e[j, 0] - t).max():.3g} s)")
+            out["ex"][:, i], out["ey"][:, i] = e[j, 1], e[j, 2]
+            out["delta"][:, i] = np.hypot(e[j, 1], e[j, 2]) - c.law.radial
+            out["fn"][:, i] = np.hypot(f[j, 1], f[j, 2])
+        rows = [row for c, k in zip(cs, n0) for row in c.impacts[k:]]
+        out["impacts"] = np.array(sorted(rows, key=lambda r: r[1]), float).reshape(-1, 6)
+        x = self.get_state()[:2 * self.n]
+        if not np.all(np.isfinite(x)) or np.abs(x).max() > 1e3:
+            raise DivergenceError(f"exudyn: the state blew up at t = {self.time:.6g} s", t=self.time)
+        return out
 
     def state_weights(self) -> np.ndarray:
         return np.concatenate([np.ones(self.n), np.full(self.n, 1.0 / self.omega1), np.zeros(self.nm + 1)])
