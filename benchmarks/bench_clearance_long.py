@@ -2,7 +2,8 @@
 
 The all-rigid `clearance_slider_crank` at c = 0.5 mm as the bench runs it
 (`validation/clearance_chaos.BackendSource`: fe at 6000 steps per revolution, 2e-6 s; mujoco at
-200 output steps per revolution with its 1e-6 s contact step): per revolution, the wall time of
+200 output steps per revolution with its 1e-6 s contact step; exudyn at 200 with its 1.25e-6 s
+contact step, ``exudyn+symbolic`` with ``contact_function="symbolic"``): per revolution, the wall time of
 Benettin's two trajectories on the dynamical system (renormalised every quarter revolution),
 of the strided record (the system's ``sample``: contact variables 200 times per revolution), and
 of a whole ``simulate()``; and the memory (the peak Python allocation under tracemalloc, in
@@ -21,7 +22,8 @@ import tracemalloc
 from flexchaos.analysis.benettin import benettin_lle
 from flexchaos.validation.clearance_chaos import CHAOTIC, BackendSource
 
-SPP = {"fe": 6000, "mujoco": 200}
+SPP = {"fe": 6000, "mujoco": 200, "exudyn": 200, "exudyn+symbolic": 200}
+OPTIONS = {"exudyn+symbolic": {"contact_function": "symbolic"}}
 
 
 def peak_bytes(fn):
@@ -34,12 +36,12 @@ def peak_bytes(fn):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--backends", default="fe,mujoco")
+    ap.add_argument("--backends", default="fe,mujoco,exudyn")
     ap.add_argument("--revs", type=int, default=10, help="revolutions of Benettin and of the record (default 10)")
     args = ap.parse_args(argv)
     n = args.revs
     for b in args.backends.split(","):
-        src = BackendSource(b, CHAOTIC, steps_per_rev=SPP[b])
+        src = BackendSource(b.partition("+")[0], CHAOTIC, steps_per_rev=SPP[b], options=OPTIONS.get(b))
         T = src.period
         ds = src.system(2, 2 * n + 2)                         # 2 revolutions of transient (and compilation)
         t0, c0 = time.perf_counter(), time.process_time()

@@ -298,6 +298,45 @@ def test_exudyn_system_sample_is_the_simulation_at_the_sampled_steps():
 
 
 @pytest.mark.exudyn
+def test_exudyn_symbolic_contact_force_is_the_python_law():
+    """contact_function="symbolic" (backends/contact.py's law in Exudyn's symbolic expressions):
+    the same force as the Python user function at random offsets, rates and committed states
+    (free flight, a contact starting in the step, one under way), and on the all-rigid benchmark
+    the same impacts over a quarter revolution (measured: equal to 1e-15)."""
+    need("exudyn")
+    from flexchaos.errors import SimulationError
+    from flexchaos.validation.clearance_chaos import CHAOTIC
+    T = _period()
+    model = _rigid_benchmark(CHAOTIC)
+    sim = backends.create("exudyn", model, contact_function="symbolic")
+    system = sim.dynamical_system(t_end=T / 4, dt=T / 200)
+    c = system.sysm.contacts[0]
+    fn, var = c.symbolic
+    rng = np.random.default_rng(0)
+    zero = [0.0] * 3
+    n_force = 0
+    for _ in range(500):
+        e, v = list(rng.normal(size=2) * 6e-4) + [0.0], list(rng.normal(size=2)) + [0.0]
+        c.restore(abs(rng.normal()), rng.choice([-1e-5, 0.0, 1e-6]), rng.normal())
+        py = np.array(c.user_function(None, 0.0, 0, e, v, zero, zero, zero))
+        sym = np.array(fn.Evaluate(system.mbs, 0.0, 0, e, v, zero, zero, zero))
+        np.testing.assert_allclose(sym, py, rtol=1e-12, atol=1e-9)
+        n_force += bool(py.any())
+    assert n_force > 100
+    system.set_state(system.get_state())          # back to the start (the memory was overwritten)
+    c.restore(0.0, -5e-4, 0.0)                     # centred: no contact before
+    calls = c.calls
+    rec = system.sample(T / 4, 1)
+    ds = backends.create("exudyn", model).simulate(t_end=T / 4, dt=T / 200)
+    assert settings_of(ds)["contact_user_function_calls"] > 0 and c.calls == calls     # no Python calls
+    assert len(rec["impacts"]) == ds.sizes["impact"] >= 3
+    np.testing.assert_allclose(rec["impacts"][:, 1:4], np.column_stack(
+        [ds[k].values for k in ("impact_time", "impact_velocity", "impact_peak_force")]), rtol=1e-9)
+    with pytest.raises(SimulationError, match="contact_function must be"):
+        backends.create("exudyn", model, contact_function="numba")
+
+
+@pytest.mark.exudyn
 def test_exudyn_refuses_what_the_rigid_body_cannot_carry():
     """Friction on the all-rigid benchmark's clearance (named with its coefficient) and a weld
     (``rigid`` joint) to an unclamped rigid member are refused, not built otherwise."""

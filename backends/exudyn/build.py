@@ -62,7 +62,7 @@ import exudyn.itemInterface as eii
 
 from ...errors import SimulationError, UnsupportedFeature
 from ...models.schema import RobotModel, parse_point
-from ..contact import ContactLaw, approach_velocity, normal_law
+from ..contact import APPROACH_FLOOR, ContactLaw, approach_velocity, normal_law
 from ..stations import member_stations
 
 
@@ -140,6 +140,7 @@ class Clearance:
         self.connector = -1
         self.delta, self.rate, self.approach = -law.radial, 0.0, 0.0     # the committed state
         self.calls = 0
+        self.symbolic = None              # (the symbolic function, its named variables) when used
         self._chi = law.hysteresis
         self.h = 0.0                      # the internal step (set by the run), for the impact table
         self.impacts, self._open = [], -1   # rows of results.IMPACT_VARS; the row under way
@@ -160,6 +161,44 @@ class Clearance:
         fn = normal_law(delta, rate, trial, self.law.stiffness, self.law.exponent, self._chi)[0]
         d = delta + self.law.radial
         return [fn * u[0] / d, fn * u[1] / d, 0.0]
+
+    def use_symbolic(self, mbs) -> None:
+        """Give the connector the same force as :meth:`user_function`, written in Exudyn's symbolic
+        expressions (evaluated in C++: no Python in the Newton iterations); the committed state
+        (δ, δ̇, v⁻) enters as named variables that :meth:`restore` sets. The expressions are
+        :func:`approach_velocity` and :func:`normal_law` term by term (checked against them at
+        random states in the tests)."""
+        from exudyn.advancedUtilities import CreateSymbolicUserFunction
+        es = exu.symbolic
+        tag = f"{id(self):x}"
+        var = [es.Real(f"{n}_{tag}", 0.0) for n in ("delta", "rate", "approach")]
+        K, n, chi, c = self.law.stiffness, self.law.exponent, self._chi, self.law.radial
+
+        def springForceUserFunction(mbs, t, itemNumber, displacement, velocity, stiffness, damping, offset):
+            ux, uy = displacement[0], displacement[1]
+            d = es.sqrt(ux * ux + uy * uy)
+            dd = es.max(d, 1e-300)                     # the centred journal: no force, no division by 0
+            delta = d - c
+            rate = (ux * velocity[0] + uy * velocity[1]) / dd
+            d0, r0, a0 = var
+            s = -d0 / es.max(delta - d0, 1e-300)       # approach_velocity: the crossing's fraction of the step
+            trial = es.IfThenElse(d0 > 0, a0, es.max(r0 + s * (rate - r0), 0.0))
+            fn = K * es.pow(es.max(delta, 0.0), n) * (1.0 + chi * rate / es.max(trial, APPROACH_FLOOR))
+            fn = es.IfThenElse(delta > 0, es.max(fn, 0.0), es.Real(0.0))       # normal_law: no adhesion
+            return [fn * ux / dd, fn * uy / dd, 0.0]
+
+        fn = CreateSymbolicUserFunction(mbs, springForceUserFunction, "springForceUserFunction",
+                                        itemIndex=self.connector)
+        mbs.SetObjectParameter(self.connector, "springForceUserFunction", fn)
+        self.symbolic = (fn, var)
+        self.restore(self.approach, self.delta, self.rate)
+
+    def restore(self, approach, delta, rate) -> None:
+        """Set the committed state (and the symbolic function's variables)."""
+        self.approach, self.delta, self.rate = float(approach), float(delta), float(rate)
+        if self.symbolic is not None:
+            for v, x in zip(self.symbolic[1], (self.delta, self.rate, self.approach)):
+                v.SetValue(x)
 
     def commit(self, mbs, t=None):
         """Before a step (Exudyn passes the coming step's end time t): the converged state at its
@@ -182,7 +221,7 @@ class Clearance:
                 row = self.impacts[self._open]
                 fn = normal_law(delta, rate, approach, self.law.stiffness, self.law.exponent, self._chi)[0]
                 row[3], row[5] = max(row[3], fn), max(row[5], delta)
-        self.approach, self.delta, self.rate = approach, delta, rate
+        self.restore(approach, delta, rate)
 
 
 def rigid_node_states(model, linkage, lmotion, stations) -> dict:
@@ -206,7 +245,7 @@ def rigid_node_states(model, linkage, lmotion, stations) -> dict:
 
 def build_system(model: RobotModel, linkage, motion, *, refine: int = 2, motor_offsets=None,
                  alpha: float = 0.0, beta: float = 0.0, rigid_velocity=None,
-                 hinge_masses: bool = True) -> System:
+                 hinge_masses: bool = True, contact_function: str = "python") -> System:
     """Build and assemble the system at sample 0 of ``motion`` (a RigidMotion).
 
     ``motor_offsets``: None (motors locked) or dict motor name -> (angle(t), rate(t)) callables
@@ -215,7 +254,9 @@ def build_system(model: RobotModel, linkage, motion, *, refine: int = 2, motor_o
     ``offset`` parameter is left for the caller to set before each step
     (``System.motor_angle_connectors``), so no Python runs inside the Newton loop. ``rigid_velocity``: callable t -> rigid nodal velocities of
     all beam coordinates (in beam-node order), needed when ``alpha`` > 0 to damp only the
-    motion relative to the rigid one; None damps absolute velocities."""
+    motion relative to the rigid one; None damps absolute velocities. ``contact_function``: the
+    clearance connectors' force as the Python user function (``"python"``) or as the same law in
+    Exudyn's symbolic expressions (``"symbolic"``, :meth:`Clearance.use_symbolic`)."""
     SC = exu.SystemContainer()
     mbs = SC.AddSystem()
     sysm = System(SC, mbs)
@@ -392,6 +433,9 @@ def build_system(model: RobotModel, linkage, motion, *, refine: int = 2, motor_o
                     mk = mbs.AddMarker(eii.MarkerNodePosition(nodeNumber=n))
                     mbs.AddLoad(eii.LoadForceVector(markerNumber=mk, loadVector=[mass * g[0], mass * g[1], 0.0]))
 
+    if contact_function == "symbolic":
+        for c in sysm.contacts:
+            c.use_symbolic(mbs)
     mbs.Assemble()
     sysm.hooks.extend(c.commit for c in sysm.contacts)
     if alpha > 0:

@@ -71,7 +71,10 @@ class ExudynSimulator(Simulator):
     ``relative_mass_damping`` (the αM part damps velocities relative to the rigid motion,
     default True; False damps absolute velocities), ``divergence_bound`` (default 1: wrist
     displacement against the tool member's length × bound, rotation against bound rad),
-    ``contact_step`` [s] (largest internal step with clearance joints, default ``CONTACT_STEP``)."""
+    ``contact_step`` [s] (largest internal step with clearance joints, default ``CONTACT_STEP``),
+    ``contact_function`` (the clearance connectors' force: ``"python"``, the Python user function
+    of ``backends/contact.py``'s law, the default; ``"symbolic"``, the same law in Exudyn's
+    symbolic expressions, evaluated in C++: docs/exudyn.md, "Clearance joints")."""
 
     name = "exudyn"
     engines = ("exudyn",)
@@ -80,11 +83,16 @@ class ExudynSimulator(Simulator):
 
     def __init__(self, model, *, refine: int = 2, substeps: int = 4, spectral_radius: float = 0.9,
                  newton_tolerance: float = 1e-6, relative_mass_damping: bool = True,
-                 divergence_bound: float = DIVERGENCE_BOUND, contact_step: float = CONTACT_STEP):
+                 divergence_bound: float = DIVERGENCE_BOUND, contact_step: float = CONTACT_STEP,
+                 contact_function: str = "python"):
         super().__init__(model, refine=refine, substeps=substeps, spectral_radius=spectral_radius,
                          newton_tolerance=newton_tolerance, relative_mass_damping=relative_mass_damping,
                          **({"divergence_bound": float(divergence_bound)} if divergence_bound != DIVERGENCE_BOUND else {}),
-                         **({"contact_step": float(contact_step)} if model.clearance_joints() else {}))
+                         **({"contact_step": float(contact_step)} if model.clearance_joints() else {}),
+                         **({"contact_function": contact_function} if contact_function != "python" else {}))
+        if contact_function not in ("python", "symbolic"):
+            raise SimulationError(f"exudyn: contact_function must be 'python' or 'symbolic', got {contact_function!r}")
+        self.contact_function = contact_function
         if not (math.isfinite(float(contact_step)) and float(contact_step) > 0):
             raise SimulationError(f"exudyn: contact_step must be a positive number, got {contact_step}")
         self.contact_step = float(contact_step) if model.clearance_joints() else None
@@ -170,7 +178,8 @@ class ExudynSimulator(Simulator):
             a = np.concatenate([states[m][2] for m in flex], axis=1).reshape(t_plan.size, -1)
             rigid_velocity = Hermite(t_plan, v, a)
         sysm = build_system(self.model, self.linkage, motion, refine=self.refine, motor_offsets="table",
-                            alpha=self.alpha, beta=self.beta, rigid_velocity=rigid_velocity)
+                            alpha=self.alpha, beta=self.beta, rigid_velocity=rigid_velocity,
+                            contact_function=self.contact_function)
         # one table of what changes with time: the motor angles, then the force αM·v_rigid
         # (interpolated as αM times the table of v_rigid, which is the same cubic: no product per step)
         y, dy = motion.motor_angle, motion.motor_rate
@@ -311,8 +320,11 @@ class ExudynSimulator(Simulator):
             extra = contact_variables(rec, [c.joint for c in sysm.contacts],
                                       sorted((row for c in sysm.contacts for row in c.impacts), key=lambda r: r[1]),
                                       settings.t_end)
-            contact_info = {"contact": "ObjectConnectorCartesianSpringDamper with a Python springForceUserFunction "
-                                       "(backends/contact.py normal_law), approach velocity committed before every step",
+            how = ("a symbolic springForceUserFunction (backends/contact.py's normal_law in exudyn.symbolic, "
+                   "evaluated in C++)" if self.contact_function == "symbolic" else
+                   "a Python springForceUserFunction (backends/contact.py normal_law)")
+            contact_info = {"contact": f"ObjectConnectorCartesianSpringDamper with {how}, approach velocity committed "
+                                       "before every step",
                             "contact_user_function_calls": int(sum(c.calls for c in sysm.contacts)),
                             "jacobian": "numerical (Exudyn's, for the user function)"}
         tip = self._tool_node(sysm)
@@ -402,7 +414,7 @@ class ExudynSystem:
         self.sd.SetODE2Coordinates(x[:self.n], configuration=_CFG.Initial)
         self.sd.SetODE2Coordinates_t(x[self.n:2 * self.n], configuration=_CFG.Initial)
         for i, c in enumerate(self.sysm.contacts):
-            c.approach, c.delta, c.rate = (float(v) for v in x[2 * self.n + 3 * i: 2 * self.n + 3 * i + 3])
+            c.restore(*x[2 * self.n + 3 * i: 2 * self.n + 3 * i + 3])
         self.time = float(x[-1])
 
     def advance(self, duration: float) -> None:
