@@ -269,7 +269,7 @@ def build_system(model: RobotModel, linkage, motion, *, refine: int = 2, motor_o
     ground_coord = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=ground_node, coordinate=0))
 
     rigid_members = {m.name for m in model.members if m.rigid}
-    # every rigid member is clamped to a motor: the simulator refuses other models when created
+    # a rigid member clamped to a motor is its hub body (below); one without a motor a rigid body
     hub_of = {}      # rigid member -> (hub body, station of the clamp)
     for m in model.members:
         if m.rigid:
