@@ -234,6 +234,31 @@ def test_exudyn_rigid_body_follows_the_ideal_rigid_slider_crank():
 
 
 @pytest.mark.exudyn
+def test_exudyn_rigid_body_carries_the_member_and_its_hinge_masses():
+    """The rod's rigid body: its mass and centroidal inertia from the model (0.21 kg, 2.5e-4 kg m²,
+    centroid 0.06 m), and with 0.05 kg per hinge the crank pin's mass (on rod.start, point a of the
+    ideal pin) folded in as a point mass; the clearance slider's mass stays with its block."""
+    need("exudyn")
+    from flexchaos.backends.exudyn.build import rigid_body_inertia
+    model = load_model("clearance_slider_crank")
+    rod = model.member("rod")
+    assert rigid_body_inertia(model, rod) == pytest.approx((0.21, 0.06, 2.5e-4))
+    d = model.model_dump(mode="json")
+    d["bearings"]["mass_per_hinge"] = 0.05
+    heavy = validate_model(d)
+    m, x, J = rigid_body_inertia(heavy, heavy.member("rod"))
+    assert m == pytest.approx(0.26) and x == pytest.approx(0.21 * 0.06 / 0.26)
+    assert J == pytest.approx(2.5e-4 + 0.21 * (0.06 - x) ** 2 + 0.05 * x ** 2)
+    system = backends.create("exudyn", heavy).dynamical_system(t_end=1e-4, dt=1e-5)
+    node, body, xc = system.sysm.rigid_bodies["rod"]
+    assert system.mbs.GetObjectParameter(body, "mass") == pytest.approx(0.26) and xc == pytest.approx(x)
+    block = system.sysm.blocks["slider"]
+    masses = [system.mbs.GetObject(i) for i in range(system.mbs.systemData.NumberOfObjects())]
+    assert any(o["objectType"] == "MassPoint2D" and int(o["nodeNumber"]) == int(block) and o["mass"] == 0.14
+               for o in masses)
+
+
+@pytest.mark.exudyn
 def test_exudyn_all_rigid_benchmark_first_impacts_are_the_references():
     """The chaotic control (c = 0.5 mm, 5000 rpm) over one revolution from the centred journal:
     the first three impacts, before the rattling amplifies round-off, against the reference ODE
