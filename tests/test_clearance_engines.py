@@ -256,6 +256,8 @@ def test_exudyn_rigid_body_carries_the_member_and_its_hinge_masses():
     masses = [system.mbs.GetObject(i) for i in range(system.mbs.systemData.NumberOfObjects())]
     assert any(o["objectType"] == "MassPoint2D" and int(o["nodeNumber"]) == int(block) and o["mass"] == 0.14
                for o in masses)
+    # the animation's stations on the body's frame: the rod end at top dead centre
+    np.testing.assert_allclose(system.station_positions()[-1], [0.17, 0.0], atol=1e-12)
 
 
 @pytest.mark.exudyn

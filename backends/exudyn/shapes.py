@@ -42,7 +42,7 @@ def station_positions(model, sysm, q) -> np.ndarray:
     """Plane positions (n_stations × 2) of the material points at the common stations for the
     ODE2 coordinates ``q`` (displacements from the reference, the rigid pose at t = 0): the
     cable's Hermite interpolation of the nodal positions and slopes. Points of rigid members
-    (a motor's hub body) are placed on the hub's frame."""
+    (a motor's hub body, or a rigid body of their own) are placed on that body's frame."""
     q = np.asarray(q, float)
     sd, mbs = sysm.mbs.systemData, sysm.mbs
     out = np.zeros((len(shape_stations(model)), 2))
@@ -60,6 +60,12 @@ def station_positions(model, sysm, q) -> np.ndarray:
             member, s0 = parse_point(j.a)
             hubs.setdefault(member, (sysm.hub_nodes[j.name], s0))
     for i, (member, s) in enumerate(shape_stations(model)):
+        if member in sysm.rigid_bodies:            # an unclamped rigid member: its body's frame
+            n, _, xc = sysm.rigid_bodies[member]
+            x, y, phi = node(n)
+            r = s * model.member(member).length - xc
+            out[i] = (x + r * np.cos(phi), y + r * np.sin(phi))
+            continue
         if not sysm.member_elements.get(member):
             n, s0 = hubs[member]
             x, y, phi = node(n)
