@@ -403,6 +403,13 @@ class ExudynSystem:
         self.n = self.sd.ODE2Size()
         self.nm = 3 * len(sysm.contacts)
         self.time = 0.0
+        # the blow-up check bounds every coordinate and rate but the rigid nodes' angles and their
+        # rates (a motor hub or a free rigid body turns without bound: 5000 rpm pass 1000 rad in 1.9 s)
+        angles = [int(self.sd.GetNodeLTGODE2(n)[2]) for n in
+                  list(sysm.hub_nodes.values()) + [b[0] for b in sysm.rigid_bodies.values()]]
+        self._bounded = np.ones(2 * self.n, bool)
+        self._bounded[angles] = False
+        self._bounded[[self.n + i for i in angles]] = False
 
     def get_state(self) -> np.ndarray:
         memory = [v for c in self.sysm.contacts for v in (c.approach, c.delta, c.rate)]
@@ -423,8 +430,11 @@ class ExudynSystem:
         self.sysm.set_time(self.time)
         self.sim._solve(self.mbs, s, self.time)
         self.time += float(duration)
+        self._check()
+
+    def _check(self) -> None:
         x = self.get_state()[:2 * self.n]
-        if not np.all(np.isfinite(x)) or np.abs(x).max() > 1e3:
+        if not np.all(np.isfinite(x)) or np.abs(x[self._bounded]).max(initial=0.0) > 1e3:
             raise DivergenceError(f"exudyn: the state blew up at t = {self.time:.6g} s", t=self.time)
 
     def sample(self, duration: float, every: int) -> dict:
@@ -463,9 +473,7 @@ class ExudynSystem:
             out["fn"][:, i] = np.hypot(f[j, 1], f[j, 2])
         rows = [row for c, k in zip(cs, n0) for row in c.impacts[k:]]
         out["impacts"] = np.array(sorted(rows, key=lambda r: r[1]), float).reshape(-1, 6)
-        x = self.get_state()[:2 * self.n]
-        if not np.all(np.isfinite(x)) or np.abs(x).max() > 1e3:
-            raise DivergenceError(f"exudyn: the state blew up at t = {self.time:.6g} s", t=self.time)
+        self._check()
         return out
 
     def state_weights(self) -> np.ndarray:
