@@ -258,6 +258,16 @@ def test_exudyn_rigid_body_carries_the_member_and_its_hinge_masses():
                for o in masses)
     # the animation's stations on the body's frame: the rod end at top dead centre
     np.testing.assert_allclose(system.station_positions()[-1], [0.17, 0.0], atol=1e-12)
+    # the blow-up check bounds translations and rates, not the angles that turn without bound
+    # (the crank hub passes 1000 rad after 1.9 s at 5000 rpm)
+    from flexchaos.errors import DivergenceError
+    x = system.get_state()
+    hub = int(system.sd.GetNodeLTGODE2(system.sysm.hub_nodes["crank_motor"])[2])
+    system.set_state(np.r_[x[:hub], 2e3, x[hub + 1:]])
+    system._check()
+    system.set_state(np.r_[x[:hub + 1], 2e3, x[hub + 2:]])
+    with pytest.raises(DivergenceError, match="blew up"):
+        system._check()
 
 
 @pytest.mark.exudyn
