@@ -12,7 +12,7 @@ Main entry points::
     surrogate_test -> SurrogateResult                                    (surrogates)
     benettin_lle(system) -> BenettinResult, DynamicalSystem protocol     (benettin)
     floquet_from_monodromy, floquet_fd -> FloquetResult                  (floquet)
-    run_sweep, bifurcation, make_executor, sweep_cpu                     (sweep)
+    run_sweep, bifurcation, make_executor, shared_pool, sweep_cpu        (sweep)
 """
 
 import importlib
@@ -29,7 +29,7 @@ _EXPORTS = {
     "rosenstein": ("LyapunovResult", "lyapunov_rosenstein"),
     "spectrum": ("amplitude_spectrum", "dominant_peaks", "mean_frequency", "mean_period"),
     "surrogates": ("surrogate_test",),
-    "sweep": ("FailedPoint", "bifurcation", "make_executor", "run_sweep", "sweep_cpu"),
+    "sweep": ("FailedPoint", "bifurcation", "make_executor", "run_sweep", "shared_pool", "sweep_cpu"),
     "zero_one": ("ZeroOneResult", "zero_one_test"),
 }
 _WHERE = {name: mod for mod, names in _EXPORTS.items() for name in names}

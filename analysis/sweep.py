@@ -102,12 +102,100 @@ class _DaskExecutor:
             self._client.close()
 
 
+class _SharedPool:
+    """One pool of ``jobs`` local processes for every sweep run inside :func:`shared_pool`: the
+    workers and what they import or build (engines, compiled kernels, ``tasks.simulator``'s
+    cache) outlive a sweep. It behaves as a pool of its own towards each sweep (:meth:`use`):
+    a sweep that ends normally leaves the workers running; one that ends with points still
+    pending (an exception, an interrupt) shuts the pool down, and so does a pool broken by a
+    dead worker, so the next submission starts a fresh one (the lost points' retry too)."""
+
+    def __init__(self, jobs: int):
+        self.jobs, self._pool, self.started = int(jobs), None, 0
+
+    def use(self):
+        return _SharedUse(self)
+
+    def _submit(self, fn, *args):
+        from concurrent.futures.process import BrokenProcessPool
+        if self._pool is None:
+            self._pool, self.started = _PoolExecutor(self.jobs), self.started + 1
+        try:
+            return self._pool.submit(fn, *args)
+        except BrokenProcessPool:      # a worker died in an earlier sweep: a fresh pool
+            self.discard()
+            return self._submit(fn, *args)
+
+    def discard(self):
+        if self._pool is not None:
+            pool, self._pool = self._pool, None
+            pool.close()
+
+
+class _SharedUse:
+    """One sweep's view of a :class:`_SharedPool`."""
+
+    def __init__(self, shared: _SharedPool):
+        self._shared, self._futures = shared, []
+
+    def submit(self, fn, *args):
+        fut = self._shared._submit(fn, *args)
+        self._futures.append(fut)
+        return fut
+
+    def as_completed(self, futures):
+        return as_completed(futures)
+
+    def close(self):
+        from concurrent.futures.process import BrokenProcessPool
+        broken = False
+        for f in self._futures:
+            if not f.done():
+                broken = True           # the sweep stopped early: its points must not run on
+            elif not f.cancelled() and isinstance(f.exception(), BrokenProcessPool):
+                broken = True
+        if broken:
+            self._shared.discard()
+
+
+_SHARED: _SharedPool | None = None
+
+
+class shared_pool:
+    """``with shared_pool(jobs):`` every :func:`run_sweep` with that ``jobs`` (local processes, no
+    scheduler) inside the block uses one pool instead of starting its own, so the workers'
+    start-up (imports, compiled kernels, the backends they build) is paid once, not once per
+    sweep. Results and files are the same as with a pool per sweep (each point's seed and
+    parameters are its own); each point's CPU seconds stay its worker's (the first point of a
+    worker carries the worker's start-up, now once per worker). Nested blocks reuse the outer
+    pool; the pool is shut down when the outermost block ends."""
+
+    def __init__(self, jobs: int):
+        self.jobs = int(jobs)
+        self._owner = False
+
+    def __enter__(self):
+        global _SHARED
+        if _SHARED is None and self.jobs > 1:
+            _SHARED, self._owner = _SharedPool(self.jobs), True
+        return _SHARED
+
+    def __exit__(self, *exc):
+        global _SHARED
+        if self._owner:
+            pool, _SHARED = _SHARED, None
+            pool.discard()
+
+
 def make_executor(jobs: int = 1, scheduler=None):
-    """The executor for ``jobs`` local processes, or a dask cluster if ``scheduler`` is given."""
+    """The executor for ``jobs`` local processes, or a dask cluster if ``scheduler`` is given;
+    inside :class:`shared_pool` with the same ``jobs``, a sweep's view of that one pool."""
     if scheduler is not None:
         return _DaskExecutor(scheduler)
     if jobs is None or int(jobs) <= 1:
         return _InlineExecutor()
+    if _SHARED is not None and _SHARED.jobs == int(jobs):
+        return _SHARED.use()
     return _PoolExecutor(int(jobs))
 
 

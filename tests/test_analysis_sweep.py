@@ -158,3 +158,62 @@ def test_each_point_records_the_cpu_seconds_it_took(tmp_path):
     # in a worker process the first point of each worker carries the worker's start-up (its imports)
     assert max(pooled) > max(inline)
     assert sweep_cpu(tmp_path / "nothing") == []
+
+
+def _pid_point(params, seed):
+    """demo_point's result and the worker's process id (which pool ran it)."""
+    import os
+    return {**demo_point(params, seed), "pid": os.getpid()}
+
+
+def _kill_point(params, seed):
+    import os
+    import signal
+    if params.get("kill_worker"):
+        os.kill(os.getpid(), signal.SIGKILL)
+    return _pid_point(params, seed)
+
+
+def _folder_bytes(folder):
+    return {p.name: p.read_bytes() for p in sorted(folder.glob("point_*.json"))}
+
+
+def test_a_shared_pool_runs_every_sweep_on_the_same_workers_with_the_same_results(tmp_path):
+    """shared_pool: the sweeps inside it share two workers (the second sweep's points run in the
+    first one's processes) and give the same results as a pool per sweep; each worker's start-up
+    is in the CPU seconds of its first point only."""
+    from flexchaos.analysis.sweep import shared_pool, sweep_cpu
+    a, b = PARAMS[:4], PARAMS[4:]
+    sep = [run_sweep(_pid_point, p, tmp_path / f"sep{k}", jobs=2, seed=5, progress=False) for k, p in enumerate((a, b))]
+    with shared_pool(2):
+        shr = [run_sweep(_pid_point, p, tmp_path / f"shr{k}", jobs=2, seed=5, progress=False)
+               for k, p in enumerate((a, b))]
+    pids = [{r["pid"] for r in res} for res in shr]
+    assert len(pids[0] | pids[1]) <= 2 and pids[1] <= pids[0]
+    sep_pids = [{r["pid"] for r in res} for res in sep]
+    assert not sep_pids[0] & sep_pids[1]                  # without it, a new pool per sweep
+    strip = [[{k: v for k, v in r.items() if k != "pid"} for r in res] for res in (*sep, *shr)]
+    assert strip[0] == strip[2] and strip[1] == strip[3]
+    assert all(len(sweep_cpu(tmp_path / f"shr{k}")) == 4 for k in (0, 1))
+    # the same results as a serial run of the same points (files: the same but for the pid)
+    assert strip[2] == [{k: v for k, v in r.items() if k != "pid"}
+                        for r in run_sweep(_pid_point, a, tmp_path / "serial", jobs=1, seed=5, progress=False)]
+
+
+def test_a_worker_that_dies_in_a_shared_pool_is_reported_and_the_next_sweep_runs(tmp_path, capfd):
+    """A point that kills its worker breaks the shared pool: the sweep retries on a fresh pool and
+    reports the point as lost (not written), and the next sweep in the block runs on a new pool
+    rather than hanging on the broken one."""
+    from flexchaos.analysis.sweep import shared_pool
+    params = [{"r": 3.7, "n": 50}, {"r": 3.8, "n": 50, "kill_worker": True}]
+    with shared_pool(2) as pool:
+        res = run_sweep(_kill_point, params, tmp_path / "a", jobs=2, progress=False, max_retries=1)
+        after = run_sweep(_kill_point, PARAMS[:3], tmp_path / "b", jobs=2, seed=5, progress=False)
+        started = pool.started
+    assert isinstance(res[0], dict)
+    assert isinstance(res[1], FailedPoint) and "worker lost 2 times" in res[1].error
+    assert not (tmp_path / "a" / "point_00001.json").exists()
+    assert "lost with their worker" in capfd.readouterr().err
+    assert all(isinstance(r, dict) for r in after) and started == 3     # the first pool, its retry, the next sweep's
+    assert [r["lle"] for r in after] == [r["lle"] for r in run_sweep(demo_point, PARAMS[:3], tmp_path / "c", seed=5,
+                                                                     progress=False)]

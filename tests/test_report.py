@@ -357,6 +357,32 @@ def test_a_prefetched_sweep_is_read_not_recomputed(tmp_path):
     assert got == run_sweep(demo_point, params, tmp_path / "b", jobs=1, seed=3, progress=False)
 
 
+def test_prefetched_backend_sweeps_in_one_pool_write_the_files_of_a_pool_per_sweep(tmp_path):
+    """The prefetch runs its sweeps in one pool (analysis.shared_pool): the workers keep the fe
+    simulator they built (tasks.simulator) and its phase tables from one sweep to the next. The
+    point files are byte for byte those of each sweep computed on its own with a new simulator
+    (here in this process, as jobs=1 does)."""
+    from flexchaos.analysis.sweep import run_sweep, sweep_cpu
+    from flexchaos.models import load_model
+    from flexchaos.validation import tasks
+    from flexchaos.validation.prefetch import Prefetch
+    b = {"model": "controllable_robot", "model_hash": load_model("controllable_robot").hash, "backend": "fe"}
+    sweeps = [(tasks.f1_along_trajectory, [{**b, "radius": R, "n_poses": 2} for R in (0.03, 0.05)], "f1"),
+              (tasks.chaos_indicators, [{**b, "radius": R, "t_end": 12.0, "t_transient": 2.0} for R in (0.05, 0.03)], "mle")]
+    pf = Prefetch([(run_sweep, (f, p, tmp_path / "shared" / d), {"jobs": 2, "progress": False}) for f, p, d in sweeps],
+                  jobs=2)
+    assert pf.wait(0) is None and pf.wait(1) is None
+    pf.stop()
+    for f, p, d in sweeps:
+        tasks.simulator.cache_clear()
+        run_sweep(f, p, tmp_path / "own" / d, jobs=1, progress=False)
+        files = sorted(q.name for q in (tmp_path / "own" / d).glob("point_*"))
+        assert len(files) == 2
+        for name in files:
+            assert (tmp_path / "shared" / d / name).read_bytes() == (tmp_path / "own" / d / name).read_bytes(), name
+        assert len(sweep_cpu(tmp_path / "shared" / d)) == 2
+
+
 def test_a_failed_prefetch_item_is_reported_and_the_next_runs(tmp_path):
     from flexchaos.analysis.sweep import run_sweep
     from flexchaos.analysis.testsystems import demo_point

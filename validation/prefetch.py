@@ -1,7 +1,9 @@
 """The report's sweeps, started early: with ``--jobs N`` (N >= 2, local processes) the report hands
 its sweeps (the stability map, Figs. 5, 12-14) to one background process as soon as the backends
 are built; that process runs them through :func:`flexchaos.analysis.run_sweep` with N workers while
-the report's own process goes on with the main runs, which are serial. The sweeps are resumable
+the report's own process goes on with the main runs, which are serial. The N workers are one pool
+for all the sweeps (:class:`flexchaos.analysis.shared_pool`): each worker imports the engines and
+builds a backend once, not once per sweep. The sweeps are resumable
 folders, so the report later runs exactly the same ``run_sweep`` calls as without the prefetch
 and reads the points from disk: results, files and failed points are the same either way; only
 the order in which they were computed differs.
@@ -33,14 +35,16 @@ def _run_items(items, jobs, done):
                 os.killpg(0, signal.SIGKILL)
     import threading
     threading.Thread(target=orphaned, daemon=True).start()
-    for k, (fn, args, kwargs) in enumerate(items):
-        try:
-            fn(*args, **kwargs)
-            done.put((k, None))
-        except BaseException as exc:   # noqa: BLE001 (reported to the parent, which repeats the item)
-            done.put((k, f"{type(exc).__name__}: {exc}"))
-            if isinstance(exc, KeyboardInterrupt):
-                return
+    from ..analysis.sweep import shared_pool
+    with shared_pool(jobs):  # one pool of workers for all items: their start-up is paid once
+        for k, (fn, args, kwargs) in enumerate(items):
+            try:
+                fn(*args, **kwargs)
+                done.put((k, None))
+            except BaseException as exc:   # noqa: BLE001 (reported to the parent, which repeats the item)
+                done.put((k, f"{type(exc).__name__}: {exc}"))
+                if isinstance(exc, KeyboardInterrupt):
+                    return
 
 
 class Prefetch:
