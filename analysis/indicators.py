@@ -12,15 +12,16 @@ CHANNELS = ("x", "y", "rz")
 ROSENSTEIN_SETS = (("x", "x"), ("y", "y"), ("rz", "rz"), ("combined", list(CHANNELS)))
 
 
-def rosenstein_sets(ds, *, keep_errors: bool = False) -> tuple[dict, dict]:
+def rosenstein_sets(ds, *, keep_errors: bool = False, cache: dict | None = None) -> tuple[dict, dict]:
     """({key: LyapunovResult}, {key: message}) over :data:`ROSENSTEIN_SETS`. With ``keep_errors``
     an input the estimator refuses (e.g. too short) is recorded with its message and the loop
-    goes on; without, the refusal propagates."""
+    goes on; without, the refusal propagates. ``cache``: ``lyapunov_rosenstein``'s (curves of
+    the same series reused by later estimates on it)."""
     from .rosenstein import lyapunov_rosenstein
     results, errors = {}, {}
     for key, channels in ROSENSTEIN_SETS:
         try:
-            results[key] = lyapunov_rosenstein(ds, channels=channels)
+            results[key] = lyapunov_rosenstein(ds, channels=channels, cache=cache)
         except FlexchaosError as exc:
             if not keep_errors:
                 raise

@@ -147,7 +147,7 @@ def lyapunov_rosenstein(series, dt: float | None = None, *, channels=None, delay
                         min_r2: float = MIN_R2, max_dim: int = 10, distance: str = "full",
                         tangent_half_width: int | None = None, prefilter: int | str | None = None,
                         denoise: float | str | None = None, jacobian: bool = False,
-                        workers: int = 1) -> LyapunovResult:
+                        workers: int = 1, cache: dict | None = None) -> LyapunovResult:
     """Largest Lyapunov exponent by Rosenstein's method, with a divergence verdict.
 
     Parameters
@@ -190,6 +190,12 @@ def lyapunov_rosenstein(series, dt: float | None = None, *, channels=None, delay
         Sawada 1985) on the same embedding: ``mle_jacobian``. Off by default.
     workers : int
         Threads for the KD-tree queries (-1: all cores).
+    cache : dict, optional
+        A dict the caller keeps across calls: the embedding, the neighbours and the divergence
+        curve of an input are computed once and reused by a later call with the same series
+        (the same values, compared as bytes), ``dt`` and embedding settings, whatever its fit
+        settings (``fit_range``, ``fit_fractions``, ``min_rise``, ``min_r2``, ``jacobian``). The
+        result is the same as without the cache, to the bit.
 
     Returns
     -------
@@ -199,6 +205,26 @@ def lyapunov_rosenstein(series, dt: float | None = None, *, channels=None, delay
     dt = time_step_of(series, dt)
     if dt is None:
         raise AnalysisInputError("lyapunov_rosenstein needs dt (the sampling interval)")
+    setting = dict(delay=delay, dim=dim, mean_period=mean_period, max_steps=max_steps, max_dim=max_dim,
+                   distance=distance, tangent_half_width=tangent_half_width, prefilter=prefilter, denoise=denoise)
+    key = prep = None
+    if cache is not None:
+        import hashlib
+        xc = np.ascontiguousarray(x)
+        key = (hashlib.sha256(xc.tobytes()).hexdigest(), xc.shape, xc.dtype.str, float(dt), repr(sorted(setting.items())))
+        prep = cache.get(key)
+    if prep is None:
+        prep = _divergence(x, dt, workers=workers, **setting)
+        if key is not None:
+            cache[key] = prep
+    return _fitted(prep, fit_range=fit_range, fit_fractions=fit_fractions, min_rise=min_rise, min_r2=min_r2,
+                   jacobian=jacobian)
+
+
+def _divergence(x, dt, *, delay, dim, mean_period, max_steps, max_dim, distance, tangent_half_width, prefilter,
+                denoise, workers) -> dict:
+    """Rosenstein's estimator up to the divergence curve (everything but the fit): the
+    embedding, the neighbours, y(i), and what the result reports about them."""
     n = x.shape[0]
     n_ch = 1 if x.ndim == 1 else x.shape[1]
     if n < 20:
@@ -280,6 +306,22 @@ def lyapunov_rosenstein(series, dt: float | None = None, *, channels=None, delay
     n_full = int(np.sum(np.maximum(j, jn) + max_steps + q < m_pts))
 
     curve, counts = divergence_curve(x, dim, delay, j, jn, max_steps, tangent_half_width=q)
+
+    return {"x": x, "dt": dt, "n": n, "n_ch": n_ch, "notes": tuple(notes), "p_steps": p_steps, "width": width,
+            "levels": levels, "theiler": theiler, "delay_acf": delay_acf, "delay_mi": delay_mi, "delay": delay,
+            "cao": cao, "dim": dim, "max_steps": max_steps, "max_dim": max_dim, "floor": floor, "q": q,
+            "n_full": n_full, "curve": curve, "counts": counts, "prefilter": prefilter, "denoise": denoise}
+
+
+def _fitted(prep: dict, *, fit_range, fit_fractions, min_rise, min_r2, jacobian) -> LyapunovResult:
+    """The fit of a divergence curve from :func:`_divergence`, and the result."""
+    x, dt, n, n_ch, p_steps, width, levels = (prep[k] for k in ("x", "dt", "n", "n_ch", "p_steps", "width", "levels"))
+    theiler, delay_acf, delay_mi, delay, cao, dim = (prep[k] for k in ("theiler", "delay_acf", "delay_mi", "delay",
+                                                                         "cao", "dim"))
+    max_steps, max_dim, floor, q, n_full = (prep[k] for k in ("max_steps", "max_dim", "floor", "q", "n_full"))
+    prefilter, denoise = prep["prefilter"], prep["denoise"]
+    curve, counts = prep["curve"].copy(), prep["counts"].copy()
+    notes = list(prep["notes"])
     times = np.arange(max_steps + 1) * dt
 
     params = {"fit_fractions": list(fit_fractions), "min_rise": min_rise, "min_r2": min_r2,
@@ -345,7 +387,7 @@ def lyapunov_rosenstein(series, dt: float | None = None, *, channels=None, delay
     mle_jac = float("nan")
     if jacobian:
         step = max(1, int(round(JACOBIAN_STEP_FRACTION * p_steps)))
-        mle_jac = local_jacobian_lle(y_emb, theiler, step) / dt
+        mle_jac = local_jacobian_lle(delay_embed(x, dim, delay), theiler, step) / dt
         params["jacobian_step"] = step
     return LyapunovResult(mle=float(slope / dt), exponential_divergence=verdict, divergence_rise=rise,
                           r2=r2, fit_range=(i0 * dt, i1 * dt), fit_steps=(int(i0), int(i1)),

@@ -327,3 +327,24 @@ def test_local_jacobian_cross_check_on_maps_and_lorenz(series):
     plain = lyapunov_rosenstein(recs[0], 0.01)
     assert plain.mle == est[0].mle and plain.exponential_divergence == est[0].exponential_divergence
     assert math.isnan(plain.mle_jacobian)
+
+
+def test_a_cache_reuses_the_curve_and_gives_the_same_results_to_the_bit(series):
+    """cache=: the embedding, neighbours and divergence curve of a series are computed once for
+    every estimate that embeds it the same way; the results (every field) are those computed
+    without a cache, whatever the fit settings, and a changed series or setting is computed anew."""
+    import json
+    x = series("lorenz_x_0")[:3000]
+    runs = [dict(), dict(fit_range=(0.1, 0.6)), dict(fit_fractions=(0.1, 0.5), min_rise=0.5), dict(jacobian=True),
+            dict(dim=4), dict()]
+    cache = {}
+    for kw in runs:
+        a, b = lyapunov_rosenstein(x, 0.01, **kw), lyapunov_rosenstein(x, 0.01, cache=cache, **kw)
+        assert json.dumps(a.to_dict()) == json.dumps(b.to_dict())
+    assert len(cache) == 2                                   # the automatic embedding and dim=4
+    lyapunov_rosenstein(x[1:], 0.01, cache=cache)
+    lyapunov_rosenstein(x, 0.02, cache=cache)
+    assert len(cache) == 4
+    r = lyapunov_rosenstein(x, 0.01, cache=cache)
+    r.divergence[:] = 0.0                                    # a result's arrays are its own
+    assert lyapunov_rosenstein(x, 0.01, cache=cache).mle == lyapunov_rosenstein(x, 0.01).mle

@@ -114,15 +114,16 @@ def _series(ds, key):
     return np.c_[tuple(ds[c].values for c in CHANNELS)] if key == "combined" else ds[key].values
 
 
-def paper_style_rosenstein(S, responses, ros_post, t_transient: float):
+def paper_style_rosenstein(S, responses, ros_post, t_transient: float, caches: dict | None = None):
     """Per backend: Rosenstein on the whole record, transient kept (the paper's analysis as far as it
     states it), and the ``estimable`` flags of the post-transient estimates. Returns the
-    paper-style results for the figure."""
+    paper-style results for the figure. ``caches``: {backend: ``lyapunov_rosenstein``'s cache}."""
     from ..analysis.indicators import rosenstein_sets
     out = {}
     for name, ds in responses.items():
         B = S["backends"][name]
-        ros, errors = rosenstein_sets(ds, keep_errors=True)    # a refused input is reported, not hidden
+        ros, errors = rosenstein_sets(ds, keep_errors=True,      # a refused input is reported, not hidden
+                                      cache=None if caches is None else caches.get(name))
         if errors:
             B["rosenstein_paper_style_errors"] = errors
         out[name] = ros
@@ -430,15 +431,20 @@ SENSITIVITY = {
 }
 
 
-def rosenstein_sensitivity(ds, *, channel: str = "x", t_transient: float = 10.0, quick: bool = False) -> list[dict]:
+def rosenstein_sensitivity(ds, *, channel: str = "x", t_transient: float = 10.0, quick: bool = False,
+                           cache: dict | None = None) -> list[dict]:
     """Rosenstein's slope on one channel with one setting varied at a time from the automatic
     choice after ``t_transient``: embedding dimension, delay, fit window, record length (after
     the cut), transient cut, sampling step. Each row: the setting, the slope, the fitted rise
     [e-folds], the divergence verdict and whether the estimate is estimable at all. Settings the
-    estimator refuses (too short a record for them) are rows with the reason."""
+    estimator refuses (too short a record for them) are rows with the reason. The rows that
+    embed the same series the same way (the fit windows, the automatic choice repeated) share
+    one divergence curve (``lyapunov_rosenstein``'s ``cache``; pass one to share it with other
+    estimates on the same record)."""
     from ..analysis import lyapunov_rosenstein
     t = ds.time.values
     dt = float(t[1] - t[0])
+    cache = {} if cache is None else cache
     rows = []
     for group, items in SENSITIVITY.items():
         for key, val in (items[:2] if quick else items):
@@ -458,7 +464,7 @@ def rosenstein_sensitivity(ds, *, channel: str = "x", t_transient: float = 10.0,
             row = {"parameter": group, "value": list(val) if isinstance(val, tuple) else
                    ("whole" if val is None else (dt * val if key == "step" else val)), "channel": channel}
             try:
-                r = lyapunov_rosenstein(x, dt * step, **kw)
+                r = lyapunov_rosenstein(x, dt * step, cache=cache, **kw)
             except FlexchaosError as exc:   # the estimator's refusal (e.g. too few points) is a row, not a crash
                 row.update(mle=None, rise=None, exponential_divergence=None, estimable=None, error=str(exc))
                 rows.append(row)
