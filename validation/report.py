@@ -31,6 +31,8 @@ from .tolerances import check
 
 PAPER_MLE = {"x": 0.4036, "y": 0.1910, "rz": 0.1755, "combined": 0.3058}
 MIN_PERIODS = 8          # trajectory periods after the transient in the exponent-vs-ω sweep
+# the order in which the background process (--jobs >= 2) runs each backend's sweeps: the longest points first
+SWEEP_ORDER = ("mle_w", "bif", "mle_R", "f1_R")
 
 
 @dataclass(frozen=True)
@@ -212,19 +214,28 @@ def run_report(model="controllable_robot", backends=("fe", "exudyn", "mujoco"), 
     specs = _sweep_specs(P, sweep_names, {"model": model_ref, "model_hash": m.hash}, out, m.solver.dt)
     from . import verdict
     stab = verdict.stability_spec(preset, out) if "fe" in sims else None
-    # in the order the report needs them: the robot with a clearance, the stability map, the sweeps
+    # first what the report needs before its sweep section (the robot with a clearance, the stability
+    # map), then the sweeps, those with the longest points first (the exponents vs ω start with the
+    # slowest motion's long record) and the f1 sweeps' short points last: the two workers stay busy
+    # to the end instead of one finishing a long point alone
     order = ([("fe", "clearance_map")] if "fe" in sims else []) + ([("fe", "stability")] if stab else []) \
-        + [(n, k) for n in sweep_names for k in specs[n]]
+        + [(n, k) for k in dict.fromkeys([*SWEEP_ORDER, *(k for n in sweep_names for k in specs[n])])
+           for n in sweep_names if k in specs[n]]
     prefetch = None
     if jobs > 1 and scheduler is None and order:
         from ..analysis import run_sweep
         from . import robot_clearance
         from .prefetch import Prefetch
         from .stability import stability_map
-        items = [(robot_clearance.for_report, (m, preset, out), {"jobs": jobs})] if "fe" in sims else []
-        items += [(stability_map, (model_ref, *stab), {"jobs": jobs})] if stab else []
-        items += [(run_sweep, (func, params, folder), {"jobs": jobs, "progress": False})
-                  for n in sweep_names for (_, func, params, folder) in specs[n].values()]
+        items = []
+        for n, k in order:
+            if k == "clearance_map":
+                items.append((robot_clearance.for_report, (m, preset, out), {"jobs": jobs}))
+            elif k == "stability":
+                items.append((stability_map, (model_ref, *stab), {"jobs": jobs}))
+            else:
+                _, func, params, folder = specs[n][k]
+                items.append((run_sweep, (func, params, folder), {"jobs": jobs, "progress": False}))
         prefetch = Prefetch(items, jobs)
         F.say(f"sweeps started in the background ({len(items)} sweeps, {jobs} workers)")
     try:
@@ -311,12 +322,15 @@ def _run_report_body(S, m, P, preset, sims, figs, walls, out, model_ref, jobs, s
     # 3. chaos indicators on the main run
     from ..analysis import benettin_lle, surrogate_test
     ros_all = {}
+    # per backend, the Rosenstein curves already computed on its response: the paper-style estimates
+    # and the sensitivity rows that embed the same series the same way reuse them (the same numbers)
+    ros_cache = {name: {} for name in responses}
     for name, ds in responses.items():
         with _Timer(walls, f"{name}: Rosenstein, 0-1 test, surrogates"):
             d = ds.sel(time=slice(P.t_transient, None))
             B = S["backends"][name]
             # an input the estimator refuses (e.g. too short) is said, not hidden
-            ros, errors = rosenstein_sets(d, keep_errors=True)
+            ros, errors = rosenstein_sets(d, keep_errors=True, cache=ros_cache[name])
             if errors:
                 B["rosenstein_errors"] = errors
             ros_all[name] = ros
@@ -366,7 +380,7 @@ def _run_report_body(S, m, P, preset, sims, figs, walls, out, model_ref, jobs, s
     def timer(label):
         return _Timer(walls, label)
     verdict.floquet_indicators(S, sims, preset, timer=timer)
-    ros_paper = verdict.paper_style_rosenstein(S, responses, ros_all, P.t_transient)
+    ros_paper = verdict.paper_style_rosenstein(S, responses, ros_all, P.t_transient, caches=ros_cache)
     figs["divergence_paper_style"] = verdict.fig_paper_style(ros_paper, out, F.save, F.figure_class())
     if "fe" in sims:
         with _Timer(walls, "fe: Fig. 5 computed (frozen poses, Floquet frequency)"):
@@ -392,7 +406,7 @@ def _run_report_body(S, m, P, preset, sims, figs, walls, out, model_ref, jobs, s
     for name, ds in responses.items():
         with _Timer(walls, f"{name}: Rosenstein sensitivity"):
             S["backends"][name]["rosenstein_sensitivity"] = verdict.rosenstein_sensitivity(
-                ds, t_transient=P.t_transient, quick=preset == "smoke")
+                ds, t_transient=P.t_transient, quick=preset == "smoke", cache=ros_cache.pop(name))
     if "fe" in sims:     # fe's stability map (a sweep: the prefetch may have computed it)
         if prefetch is not None and ("fe", "stability") in order:
             prefetch.wait(order.index(("fe", "stability")))
@@ -419,6 +433,9 @@ def _run_report_body(S, m, P, preset, sims, figs, walls, out, model_ref, jobs, s
                        "model_hash": m.hash, "model": model_ref, "settings": {n: json.loads(ds.attrs["settings"])
                                                                           for n, ds in responses.items()},
                        "seeds": {"zero_one": 0, "surrogates": 0, "benettin": 0, "sweeps": 0}}
+    if jobs > 1 and scheduler is None:      # the local sweep workers' thread pools (analysis.sweep.WORKER_THREADS)
+        from ..analysis.sweep import worker_threads
+        S["provenance"]["sweep_workers"] = {"jobs": jobs, "threads": worker_threads()}
     S["wall_s"] = time.perf_counter() - t_start
     S["cpu_s_process"] = time.process_time()
     S["cost"] = cost_projection(S, cores=2, inline=jobs == 1 and scheduler is None)
