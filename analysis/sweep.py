@@ -59,6 +59,40 @@ class _InlineExecutor:
         pass
 
 
+#: the thread pools of the numerical libraries in each local worker process: ``jobs`` workers are
+#: meant to fill ``jobs`` cores, so a worker's BLAS threads would only compete with the other
+#: workers (OpenBLAS threads spin while they wait: on 2 cores, 2 workers with 2 BLAS threads each
+#: spent up to 10x the CPU time of one thread on Exudyn's eigenvalue problems). A variable already
+#: set in the environment is left as it is. One thread also makes a worker's numbers independent
+#: of the machine's core count (a threaded BLAS splits its work, and its rounding, by the threads).
+WORKER_THREADS = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+def worker_threads() -> dict:
+    """The thread settings local worker processes run with (:data:`WORKER_THREADS` unless the
+    environment sets them): what a report records in its provenance."""
+    import os
+    return {k: os.environ.get(k, v) for k, v in WORKER_THREADS.items()}
+
+
+def _start_forkserver():
+    """Start this process's fork server (once) with :func:`worker_threads` in its environment:
+    the workers fork from it, so they import numpy and its BLAS with these settings. The
+    environment of this process itself is restored at once."""
+    import os
+    from multiprocessing import forkserver
+    saved = {k: os.environ.get(k) for k in WORKER_THREADS}
+    try:
+        os.environ.update(worker_threads())
+        forkserver.ensure_running()
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
 class _PoolExecutor:
     def __init__(self, jobs: int):
         import multiprocessing as mp
@@ -68,6 +102,7 @@ class _PoolExecutor:
         if "forkserver" in methods:
             ctx = mp.get_context("forkserver")
             ctx.set_forkserver_preload(["numpy", "scipy.spatial", "flexchaos.analysis", "flexchaos.results"])
+            _start_forkserver()
         else:
             ctx = mp.get_context("spawn")
         self._pool = ProcessPoolExecutor(max_workers=jobs, mp_context=ctx)

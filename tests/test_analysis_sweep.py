@@ -217,3 +217,19 @@ def test_a_worker_that_dies_in_a_shared_pool_is_reported_and_the_next_sweep_runs
     assert all(isinstance(r, dict) for r in after) and started == 3     # the first pool, its retry, the next sweep's
     assert [r["lle"] for r in after] == [r["lle"] for r in run_sweep(demo_point, PARAMS[:3], tmp_path / "c", seed=5,
                                                                      progress=False)]
+
+
+def _env_point(params, seed):
+    import os
+    return {k: os.environ.get(k) for k in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")}
+
+
+def test_local_workers_run_one_blas_thread_each_and_this_process_is_left_alone(tmp_path):
+    """jobs workers fill jobs cores: each runs its BLAS with one thread (WORKER_THREADS, in the
+    fork server's environment), which the report records; this process's environment is unchanged."""
+    from flexchaos.analysis.sweep import WORKER_THREADS, worker_threads
+    before = dict(os.environ)
+    res = run_sweep(_env_point, [{"a": 1}, {"a": 2}], tmp_path, jobs=2, progress=False)
+    assert dict(os.environ) == before
+    expect = {k: os.environ.get(k, v) for k, v in WORKER_THREADS.items()}
+    assert res == [expect, expect] and worker_threads() == expect
