@@ -517,7 +517,12 @@ def divergence_curve(x: np.ndarray, dim: int, delay: int, j: np.ndarray, jn: np.
     n_valid = np.searchsorted(-life, -np.arange(max_steps + 1), side="right")
     buf: dict[int, tuple] = {}
 
+    x1 = x2[:, 0] if x2.shape[1] == 1 and not q else None
+
     def terms(s, n):   # at offset s, first n pairs: (|e|^2, e.t, |t|^2) summed over channels
+        if x1 is not None:         # one channel: e*e is the one-term sum, to the bit, without einsum
+            e1 = x1[j[:n] + s] - x1[jn[:n] + s]
+            return (e1 * e1,)
         e = x2[j[:n] + s] - x2[jn[:n] + s]
         ee = np.einsum("ij,ij->i", e, e)
         if not q:
@@ -527,6 +532,30 @@ def divergence_curve(x: np.ndarray, dim: int, delay: int, j: np.ndarray, jn: np.
 
     curve = np.full(max_steps + 1, np.nan)
     counts = np.zeros(max_steps + 1, dtype=np.int64)
+    if not q:
+        # the full distance: the same sums in the same order as below, with fewer passes over the
+        # pairs (the first term copied rather than added to zeros, the logs into one buffer);
+        # d^2 >= 0, so "nonzero" is "positive"
+        logs = np.empty(int(n_valid[0]) if n_valid.size else 0)
+        for i in range(max_steps + 1):
+            n = int(n_valid[i])
+            if n == 0:
+                break
+            d2 = None
+            for k in range(dim):
+                s = i + k * delay
+                if s not in buf:
+                    buf[s] = terms(s, n)
+                if d2 is None:
+                    d2 = buf[s][0][:n].copy()
+                else:
+                    d2 += buf[s][0][:n]
+            buf.pop(i, None)
+            npos = int(np.count_nonzero(d2))
+            counts[i] = npos
+            if npos:
+                curve[i] = 0.5 * (np.log(d2, out=logs[:n]).mean() if npos == n else np.log(d2[d2 > 0]).mean())
+        return curve, counts
     for i in range(max_steps + 1):
         n = int(n_valid[i])
         if n == 0:
