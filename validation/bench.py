@@ -254,6 +254,7 @@ def _clearance_values(source_for, settings=None) -> tuple[dict, dict]:
             values[q + suffix] = None if v is None or not math.isfinite(v) else float(v)
         notes["statistics" + suffix] = res["statistics"]        # with the Poincaré histogram (docs script)
         notes["wall_s" + suffix] = res["wall_s"]
+        notes["approach_held" + suffix] = res["approach_held"]    # v⁻ after the transient (clearance_compare)
         notes["zero_one_K" + suffix] = f"{res['zero_one_verdict']} ({res['zero_one_points']} once-per-revolution samples)"
         notes["mle_rosenstein" + suffix] = (f"divergence {res['rosenstein_divergence']}"
                                             + (f": {'; '.join(res['rosenstein_notes'])}" if res["rosenstein_notes"] else ""))

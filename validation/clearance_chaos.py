@@ -244,7 +244,11 @@ def indicators(source, settings: Settings = Settings()) -> dict:
     s, T = settings, source.period
     out = {"source": source.name, "period": T, "settings": s.__dict__}
     t0 = time.perf_counter()
-    b = benettin_lle(source.system(s.transient, s.benettin_revs), d0=s.benettin_d0, renorm_interval=T / s.benettin_per_rev,
+    ds = source.system(s.transient, s.benettin_revs)
+    # the contact law's memory after the transient: the approach velocity v⁻ of the contact under
+    # way (0 in free flight), which sets a lasting contact's damping (see reference_at_approach)
+    out["approach_held"] = float(ds.approach_velocities()[0])
+    b = benettin_lle(ds, d0=s.benettin_d0, renorm_interval=T / s.benettin_per_rev,
                      n_renorm=s.benettin_revs * s.benettin_per_rev, seed=s.seed)
     out["mle_benettin"], out["mle_benettin_stderr"] = b.exponent, b.stderr
     out["benettin_chaotic"] = bool(b.exponent > 3 * b.stderr and b.exponent * T > 0.05)
@@ -256,6 +260,29 @@ def indicators(source, settings: Settings = Settings()) -> dict:
                       "rosenstein": out["rosenstein_divergence"], "surrogate": out["surrogate_rejected"]}
     out["wall_s"] = time.perf_counter() - t0
     return out
+
+
+def reference_at_approach(config: dict, approach: float, settings: Settings = Settings(), settle: int = 20):
+    """Benettin's exponent (and its standard error) of the reference with its impact memory set
+    to ``approach`` [m/s] after the transient: the reference on the periodic orbit a source
+    holding that v⁻ follows (it settles there over ``settle`` revolutions).
+
+    In a lasting contact the law's damping χ K δ^n / v⁻ keeps the v⁻ of the impact that began
+    the contact, a history state each source takes from its own transient; the periodic
+    control's exponent depends on it steeply (docs/bench.md), so a source is compared with the
+    reference at its own v⁻ as well as with the reference's."""
+    from ..analysis.benettin import benettin_lle
+    s = settings
+    src = ReferenceSource(config)
+    T = src.period
+    _, y0, _ = src._after_transient(s.transient)
+    t1 = (s.transient + settle) * T
+    run = src.ref.run(t1, T, y0=y0, t0=s.transient * T, vminus0=float(approach))
+    ds = src.ref.dynamical_system()
+    ds.set_state(np.r_[t1, run.final_state, run.final_vminus])
+    b = benettin_lle(ds, d0=s.benettin_d0, renorm_interval=T / s.benettin_per_rev,
+                     n_renorm=s.benettin_revs * s.benettin_per_rev, seed=s.seed)
+    return b.exponent, b.stderr
 
 
 #: quantile levels of the impacts' approach velocities and peak forces in :func:`long_statistics`

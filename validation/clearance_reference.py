@@ -450,6 +450,10 @@ class ReferenceSystem:
         self.y, self.vm, self.h = y, vm, max(h, 1e-12)
         self.n_steps += nst
 
+    def approach_velocities(self) -> np.ndarray:
+        """(1,): the impact memory v⁻ now [m/s] (0 in free flight), as the backends' systems."""
+        return np.array([self.vm])
+
     def state_weights(self) -> np.ndarray:
         L, w = self.ref.mech.rod, self.ref.mech.omega
         return np.array([0.0, L, 1.0, L / w, 1.0 / w, 0.0])

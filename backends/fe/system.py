@@ -185,6 +185,11 @@ class ClearanceSystem(FESystem):
         det = self.run.details(i, self.U[i], self.V[i], self.approach)
         return np.array([p.delta for p in det]), np.array([p.normal for p in det])
 
+    def approach_velocities(self) -> np.ndarray:
+        """(nc,): every clearance joint's impact memory now, the approach velocity v⁻ [m/s] of its
+        contact under way (0 in free flight): the history state that sets the contact's damping."""
+        return np.array(self.approach, float)
+
     def offset(self) -> np.ndarray:
         """(nc, 2): every clearance joint's journal centre relative to its bearing centre now, e
         [m] (``contact_ex``, ``contact_ey`` of a response), for records sampled from the system

@@ -806,6 +806,12 @@ class MujocoSystem:
         out["impacts"] = np.array(c.impacts[n0:], float).reshape(-1, 6)
         return out
 
+    def approach_velocities(self) -> np.ndarray:
+        """(nc,): every clearance joint's impact memory now, the approach velocity v⁻ [m/s] of its
+        contact under way (0 in free flight; ``userdata``, 3 slots per joint)."""
+        c = self.run.contacts
+        return np.zeros(0) if c is None else np.array(self.run.d.userdata[0:3 * len(c.names):3], float)
+
     def offset(self) -> np.ndarray:
         """(nc, 2): every clearance joint's journal centre relative to its bearing centre now, e
         [m] (``contact_ex``, ``contact_ey`` of a response), for records sampled from the system."""
