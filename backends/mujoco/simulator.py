@@ -421,8 +421,12 @@ class Run:
         """``n_steps`` internal steps from the current time; with ``sample_every`` > 0, the
         wrist sampled (:meth:`sample`) after every ``sample_every`` steps, returned as rows."""
         m, d, h = self.m, self.d, self.h
-        times = d.time + h * np.arange(n_steps + 1)
-        # d.time accumulates round-off (about 1e-8 s after 2e6 steps): allow half a step
+        # the clock is the step count times h: MuJoCo's d.time accumulates round-off (5e-12 s
+        # after 1.2e6 steps of 1e-6 s, and growing), and the servo references computed from it
+        # would drift in phase against the step count, so that a periodic orbit sampled every
+        # revolution's steps would not repeat (docs/bench.md, the periodic clearance control)
+        k0 = round(d.time / h)
+        times = (k0 + np.arange(n_steps + 1)) * h
         if times[-1] > self.motion.t[-1] + 0.5 * h:
             raise SimulationError(f"mujoco: cannot advance past the end of the planned motion (t = {self.motion.t[-1]:g} s)")
         ctrl, qvr = self._controls(times)
@@ -433,10 +437,12 @@ class Run:
         mujoco.set_mju_user_warning(messages.append)   # engine warnings become our error (no MUJOCO_LOG.TXT)
         step1, step2, apply = mujoco.mj_step1, mujoco.mj_step2, self._apply
         try:
+            d.time = times[0]
             for i in range(n_steps):
                 step1(m, d)                # positions and velocities: M at the current state
                 apply(ctrl[i], qvr[i], True)
                 step2(m, d)
+                d.time = times[i + 1]      # not d.time + h (see above)
                 if messages:
                     break
                 if sample_every and (i + 1) % sample_every == 0:
@@ -792,8 +798,7 @@ class MujocoSystem:
         c._open = [-1] * nc                      # impacts are recorded from their start in the span
         n0 = len(c.impacts)
         rows = []
-        # simulate's blocks of controls, sampled at every output step as simulate samples (a
-        # block's control times start from d.time: other blocks would differ at round-off)
+        # simulate's blocks of controls, sampled at every output step as simulate samples
         block = max(1, BLOCK_STEPS // r.n_sub)
         done = 0
         while done < steps:
