@@ -461,3 +461,26 @@ def test_mujoco_system_sample_is_the_simulation_at_the_sampled_steps():
     imp = np.column_stack([ds[c].values for c in cols])
     assert len(imp) >= 3
     np.testing.assert_array_equal(rec["impacts"][:, :4], imp)
+
+
+@pytest.mark.mujoco
+def test_mujoco_clock_is_the_step_count_whatever_the_blocks():
+    """The run's clock (from which the servo references are computed) is the step count times h:
+    3000 internal steps taken as one block or as three give the same state bit for bit and the
+    time 3000 h. With MuJoCo's accumulated d.time each block started from a clock that had
+    gathered round-off (5e-12 s after 1.2e6 steps), so the periodic control's once-per-revolution
+    samples drifted with it (docs/bench.md: they spread 7e-13 m over 80 revolutions, and the
+    surrogate test rejected that drift; 7e-14 m with this clock)."""
+    need("mujoco")
+    import math
+    model = load_model("clearance_slider_crank")
+    T = 2 * math.pi / model.trajectory.omega
+    sim = backends.create("mujoco", model)
+    one, three = (sim.dynamical_system(t_end=T / 2, dt=T / 200) for _ in range(2))
+    h = one.run.h
+    one.run.advance(3000)
+    for _ in range(3):
+        three.run.advance(1000)
+    assert one.time == three.time == 3000 * h
+    np.testing.assert_array_equal(one.get_state(), three.get_state())
+    assert one.approach_velocities().shape == (1,)
