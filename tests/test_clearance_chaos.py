@@ -67,6 +67,22 @@ def test_benettin_short_ensemble(config, mean, each, of_mean):
     assert abs(np.mean(lams) - mean) < of_mean, lams
 
 
+def test_periodic_exponent_depends_steeply_on_the_held_approach_velocity():
+    """The negative control's contact lasts from the first revolution on, and the law's damping
+    keeps the v⁻ of the impact that began it (0.2562 m/s on the reference). The reference's
+    exponent with that memory set to mujoco's v⁻ (0.2389 m/s, 7 % less) is 24 % less negative:
+    why the backends' periodic exponents differ (docs/bench.md). 25 revolutions after 20 (and
+    20 to settle), measured over four seeds: -308.3 ± 0.1, -406.8 ± 0.2 and (v⁻ = 0.30 m/s,
+    past the collision of the two slowest Floquet multipliers, where it flattens) -425.1 ±
+    0.1 1/s; bounds ±10 1/s as the short ensemble's."""
+    from dataclasses import replace
+    s = replace(cc.SHORT, transient=20, benettin_revs=25)
+    assert cc.ReferenceSource(cc.PERIODIC).system(20).approach_velocities()[0] == pytest.approx(0.25615, abs=1e-4)
+    lam = {v: cc.reference_at_approach(cc.PERIODIC, v, s)[0] for v in (0.2389, 0.2562, 0.30)}
+    assert abs(lam[0.2389] + 308.3) < 10 and abs(lam[0.2562] + 406.8) < 10 and abs(lam[0.30] + 425.1) < 10, lam
+    assert lam[0.2389] - lam[0.2562] > 80 > lam[0.2562] - lam[0.30]
+
+
 def test_iaaft_is_not_a_null_for_a_forced_periodic_orbit(shipped):
     """Why the pseudo-periodic null: IAAFT rejects the exactly periodic control too."""
     from flexchaos.analysis.surrogates import surrogate_test

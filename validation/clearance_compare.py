@@ -139,6 +139,24 @@ def tables(bench: dict, ref_stats: dict) -> tuple[str, bool]:
                 ok_all &= ok is not False
                 pairs.append(f"{c} against {a} {diff} ({'within' if ok else 'OUTSIDE'})")
         lines.append(f"- {label}: " + "; ".join(pairs) + ".")
+    # the periodic control at each source's own impact memory: a lasting contact keeps the v⁻ of
+    # the impact that began it, and the exponent depends on it steeply (docs/bench.md)
+    held = {b: B[b]["notes"].get("approach_held_periodic") for b in names}
+    held = {b: v for b, v in held.items() if v}
+    if held:
+        ref_src = cc.ReferenceSource(cc.PERIODIC)
+        ref_v = float(ref_src.system(cc.Settings().transient).approach_velocities()[0])
+        parts = []
+        for b, v in held.items():
+            lam, se = cc.reference_at_approach(cc.PERIODIC, v)
+            mine = B[b]["values"].get("mle_benettin_periodic")
+            diff, ok = check("clearance_mle_across_backends", mine, lam)
+            ok_all &= ok is not False
+            parts.append(f"{b} holds v⁻ = {v:.4f} m/s ({v / ref_v - 1:+.1%}), the reference at that v⁻ gives "
+                         f"{lam:.0f} ± {se:.0f} 1/s, {b} against it {diff} ({'within' if ok else 'OUTSIDE'})")
+        lines.append(f"- {CONFIGS[1][1]}, each source at its own impact memory (the approach velocity v⁻ of the "
+                     f"contact that began in the transient; the reference holds {ref_v:.4f} m/s, "
+                     "`clearance_chaos.reference_at_approach`): " + "; ".join(parts) + ".")
     lines += ["", "Statistics of the long records (each backend against the reference, and fe against mujoco; "
               "tolerances from `validation/tolerances.py`, `clearance_long_*`):", ""]
     head = "| configuration | statistic | reference | " + " | ".join(names) + " | tolerance | " + \
