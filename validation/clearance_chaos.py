@@ -246,8 +246,10 @@ def indicators(source, settings: Settings = Settings()) -> dict:
     t0 = time.perf_counter()
     ds = source.system(s.transient, s.benettin_revs)
     # the contact law's memory after the transient: the approach velocity v⁻ of the contact under
-    # way (0 in free flight), which sets a lasting contact's damping (see reference_at_approach)
-    out["approach_held"] = float(ds.approach_velocities()[0])
+    # way (0 in free flight), which sets a lasting contact's damping (see reference_at_approach);
+    # None from a system that does not report it
+    held = getattr(ds, "approach_velocities", None)
+    out["approach_held"] = float(held()[0]) if held is not None else None
     b = benettin_lle(ds, d0=s.benettin_d0, renorm_interval=T / s.benettin_per_rev,
                      n_renorm=s.benettin_revs * s.benettin_per_rev, seed=s.seed)
     out["mle_benettin"], out["mle_benettin_stderr"] = b.exponent, b.stderr
