@@ -242,12 +242,20 @@ CLEARANCE_STATISTICS = ("impacts_per_rev", "contact_share", "mean_force", "impac
                         "impact_velocity_p90", "peak_force_p50", "peak_force_p90", "peak_force_max", "poincare_cells")
 
 
-def _clearance_values(source_for, settings=None) -> tuple[dict, dict]:
-    """The indicators' values (and verdicts as notes) of the chaotic and the periodic configuration."""
+#: the clearance case's configurations (``--config``) and the suffix of their quantities
+CLEARANCE_CONFIGS = {"chaotic": "", "periodic": "_periodic"}
+
+
+def _clearance_values(source_for, settings=None, configs=None) -> tuple[dict, dict]:
+    """The indicators' values (and verdicts as notes) of the chaotic and the periodic
+    configuration (``configs``: names of CLEARANCE_CONFIGS, default both)."""
     from . import clearance_chaos as cc
     settings = cc.Settings() if settings is None else settings
     values, notes = {}, {}
+    chosen = CLEARANCE_CONFIGS if configs is None else {k: CLEARANCE_CONFIGS[k] for k in configs}
     for suffix, cfg in (("", cc.CHAOTIC), ("_periodic", cc.PERIODIC)):
+        if suffix not in chosen.values():
+            continue
         res = cc.indicators(source_for(cfg), settings)
         for q in CLEARANCE_QUANTITIES + CLEARANCE_STATISTICS:
             v = res[q] if q in CLEARANCE_QUANTITIES else res["statistics"][q]
@@ -263,10 +271,10 @@ def _clearance_values(source_for, settings=None) -> tuple[dict, dict]:
     return values, notes
 
 
-def run_clearance(backend, options, spp):
+def run_clearance(backend, options, spp, configs=None):
     from .clearance_chaos import BackendSource
     return _clearance_values(lambda cfg: BackendSource("fe" if backend == "fe+gs" else backend, cfg, options=options,
-                                                       steps_per_rev=spp))
+                                                       steps_per_rev=spp), configs=configs)
 
 
 def clearance_reference():
@@ -297,8 +305,9 @@ def backend_list(requested=None) -> list[str]:
     return out
 
 
-def run_case(case, backend, levels=None) -> list[Run]:
-    """All discretisation levels of one backend on one case (``levels``: indices into LEVELS)."""
+def run_case(case, backend, levels=None, configs=None) -> list[Run]:
+    """All discretisation levels of one backend on one case (``levels``: indices into LEVELS;
+    ``configs``: the clearance case's configurations to run, default all)."""
     from .. import backends
     runner = RUNNERS[case][0]
     why = backends.unavailable_reason("fe" if backend == "fe+gs" else backend)
@@ -314,7 +323,7 @@ def run_case(case, backend, levels=None) -> list[Run]:
         log(f"{case} on {backend}, level {i} ({opts}, {spp} steps per period)")
         t0 = time.perf_counter()
         try:
-            r.values, r.notes = runner(backend, opts, spp)
+            r.values, r.notes = runner(backend, opts, spp, **({"configs": configs} if configs else {}))
         except (UnsupportedFeature, BackendUnavailable) as exc:     # declared: the backend cannot build this case
             r.skipped = str(exc)
             runs.append(r)
@@ -388,13 +397,20 @@ def work_precision_figure(case, runs, reference, path):
     plt.close(fig)
 
 
-def run_bench(cases=None, backend=None, out="out/bench", levels=None) -> list[dict]:
+def run_bench(cases=None, backend=None, out="out/bench", levels=None, configs=None) -> list[dict]:
     """Run cases on backends; write ``bench.json`` and one work-precision figure per case to
-    ``out``; return the table records."""
+    ``out``; return the table records. ``configs``: the clearance case's configurations
+    (CLEARANCE_CONFIGS names; default both: each takes 10-40 minutes per backend)."""
     cases = list(DEFAULT_CASES) if cases is None else list(cases)
     for c in cases:
         if c not in RUNNERS:
             raise FlexchaosError(f"bench: unknown case {c!r} (choose from {', '.join(CASES)})")
+    if configs is not None:
+        bad = [k for k in configs if k not in CLEARANCE_CONFIGS]
+        if bad or cases != ["clearance_slider_crank"]:
+            raise FlexchaosError(f"bench: --config {','.join(configs)}: "
+                                 + (f"unknown configuration {bad[0]!r} (choose from {', '.join(CLEARANCE_CONFIGS)})" if bad
+                                    else "only with --case clearance-slider-crank"))
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     rows, every = [], {}
@@ -403,7 +419,7 @@ def run_bench(cases=None, backend=None, out="out/bench", levels=None) -> list[di
         runs = []
         for b in backend_list(backend):
             if b in CASE_LEVELS.get(case, LEVELS):
-                runs += run_case(case, b, levels)
+                runs += run_case(case, b, levels, configs)
                 # what is finished so far, after every backend (a long case interrupted keeps it)
                 every[case] = _runs_json(runs)
                 _write(out, rows + [{**r, "reference_source": source} for r in records(case, runs, reference)], every)
