@@ -214,6 +214,15 @@ def test_clearance_compare_tables_flag_what_is_outside():
              "missing": {"exudyn": "skipped: rigid member 'rod' must be clamped to a motor"}}
     text, ok = ccmp.tables(bench, {"": base, "_periodic": per})
     assert not ok
+    # a backend run on one configuration only (`flexchaos bench --config periodic`): "not run" there
+    only = {k: v for k, v in bench["backends"]["mujoco"]["notes"].items() if not k.startswith("statistics") or k.endswith("_periodic")}
+    part = {**bench, "backends": {**bench["backends"], "mujoco": {**bench["backends"]["mujoco"], "notes": only}}}
+    ptext, _ = ccmp.tables(part, {"": base, "_periodic": per})
+    assert "| c = 0.5 mm (chaotic) | mujoco | not run |" in ptext
+    assert "mujoco" not in next(line for line in ptext.splitlines() if line.startswith("- c = 0.5 mm"))
+    rows = [line for line in ptext.splitlines() if line.startswith("| c = 0.5 mm (chaotic) | ") and "not run" in line]
+    assert len({line.count("|") for line in ptext.splitlines() if line.startswith("| c = 0.5 mm (chaotic) | impacts")}) == 1
+    assert len(rows) >= 3
     row = next(line for line in text.splitlines() if "mean normal force" in line and "0.5 mm" in line)
     assert row.count("**outside**") == 2 and "+30.0%" in row        # fe vs the reference and vs mujoco
     assert "fe against reference +10.0% (within)" in text and "OUTSIDE" not in text

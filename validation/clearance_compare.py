@@ -60,8 +60,13 @@ def load(*paths) -> dict:
         for r in runs:
             if r["skipped"] or r["failed"]:
                 missing[r["backend"]] = ("skipped: " + r["skipped"]) if r["skipped"] else ("FAILED: " + r["failed"])
+            elif r["backend"] in out:                     # another configuration of the same backend
+                prev = out[r["backend"]]
+                prev["values"].update(r["values"])
+                prev["notes"].update(r["notes"])
+                prev["wall_s"] = (prev["wall_s"] or 0) + (r["wall_s"] or 0)
             else:
-                out[r["backend"]] = {"values": r["values"], "notes": r["notes"], "wall_s": r["wall_s"]}
+                out[r["backend"]] = {"values": dict(r["values"]), "notes": dict(r["notes"]), "wall_s": r["wall_s"]}
         ref = ref or {rec["quantity"]: rec["reference"] for rec in data["records"]
                       if rec["case"] == CASE and rec["quantity"]}
     return {"reference_values": ref, "backends": out, "missing": missing}
@@ -117,6 +122,9 @@ def tables(bench: dict, ref_stats: dict) -> tuple[str, bool]:
                      "(the controls' table) | |")
         for b in names:
             v, n = B[b]["values"], B[b]["notes"]
+            if "statistics" + suffix not in n:
+                lines.append(f"| {label} | {b} | not run | | | | |")
+                continue
             stderr = re.search(r"stderr ([-0-9.e+]+)", n.get("mle_benettin" + suffix, ""))
             sur = re.search(r"p = ([0-9.e+-]+), rejected (\w+)", n.get("mle_benettin" + suffix, ""))
             zo = n.get("zero_one_K" + suffix, "").split(" (")[0]
@@ -130,7 +138,8 @@ def tables(bench: dict, ref_stats: dict) -> tuple[str, bool]:
     lines += ["", f"Largest exponents against each other (tolerance {TOLERANCES['clearance_mle_across_backends'].rel:.0%}, "
               "`clearance_mle_across_backends`):", ""]
     for suffix, label in CONFIGS:
-        lam = {"reference": rv.get("mle_benettin" + suffix), **{b: B[b]["values"].get("mle_benettin" + suffix) for b in names}}
+        lam = {"reference": rv.get("mle_benettin" + suffix),
+               **{b: B[b]["values"].get("mle_benettin" + suffix) for b in names if "statistics" + suffix in B[b]["notes"]}}
         pairs = []
         keys = list(lam)
         for i, a in enumerate(keys):
@@ -164,13 +173,17 @@ def tables(bench: dict, ref_stats: dict) -> tuple[str, bool]:
     lines += [head, "|" + "---|" * (head.count("|") - 1)]
     for suffix, label in CONFIGS:
         rs = ref_stats[suffix]
+        ran = [b for b in names if "statistics" + suffix in B[b]["notes"]]
         for key, what, tkey, f in STATS:
-            vals = [B[b]["notes"]["statistics" + suffix].get(key) for b in names]
+            vals = [B[b]["notes"]["statistics" + suffix].get(key) if b in ran else None for b in names]
             if rs.get(key) is None and all(v is None for v in vals):
                 continue
             tol = TOLERANCES[tkey]
             cells = []
-            for v in vals:
+            for b, v in zip(names, vals):
+                if b not in ran:
+                    cells.append("not run")
+                    continue
                 d, ok = check(tkey, v, rs.get(key))
                 ok_all &= ok is not False
                 cells.append(d + ("" if ok is None else (" ok" if ok else " **outside**")))
@@ -178,29 +191,35 @@ def tables(bench: dict, ref_stats: dict) -> tuple[str, bool]:
                 d, ok = check(tkey, vals[names.index("fe")], vals[names.index("mujoco")])
                 ok_all &= ok is not False
                 cells.append(d + ("" if ok is None else (" ok" if ok else " **outside**")))
-            fv = lambda x: "–" if x is None else f.format(x)          # noqa: E731
+            vals = ["not run" if b not in ran else v for b, v in zip(names, vals)]
+            fv = lambda x: "–" if x is None else (x if isinstance(x, str) else f.format(x))   # noqa: E731
             lines.append(f"| {label} | {what} | {fv(rs.get(key))} | " + " | ".join(fv(v) for v in vals)
                          + f" | {'±' + format(tol.rel, '.0%') if tol.rel is not None else '±' + str(tol.abs)} | "
                          + " | ".join(cells) + " |")
         # the Poincaré map's occupation: cells and the total variation between the histograms
         hist = {"reference": rs["poincare_histogram"],
-                **{b: B[b]["notes"]["statistics" + suffix]["poincare_histogram"] for b in names}}
+                **{b: B[b]["notes"]["statistics" + suffix]["poincare_histogram"] for b in ran}}
         cells_n = {k: sum(x > 0 for row in h for x in row) for k, h in hist.items()}
         tv = []
         for b in names:
+            if b not in ran:
+                tv.append("not run")
+                continue
             t = cc.total_variation(hist[b], hist["reference"])
             ok = t <= TOLERANCES["clearance_long_poincare_tv"].abs
             ok_all &= ok
             tv.append(f"{t:.3f}" + (" ok" if ok else " **outside**"))
-        if {"fe", "mujoco"} <= set(names):
+        if {"fe", "mujoco"} <= set(ran):
             t = cc.total_variation(hist["fe"], hist["mujoco"])
             ok = t <= TOLERANCES["clearance_long_poincare_tv"].abs
             ok_all &= ok
             tv.append(f"{t:.3f}" + (" ok" if ok else " **outside**"))
+        elif {"fe", "mujoco"} <= set(names):
+            tv.append("–")
         halves = rs.get("poincare_halves_tv")
         lines.append(f"| {label} | Poincaré map: occupied cells; total variation between histograms | "
                      f"{cells_n['reference']} (its halves: TV {halves:.3f}) | "
-                     + " | ".join(str(cells_n[b]) for b in names)
+                     + " | ".join(str(cells_n.get(b, "not run")) for b in names)
                      + f" | TV ≤ {TOLERANCES['clearance_long_poincare_tv'].abs} | " + " | ".join(tv) + " |")
     if bench["missing"]:
         lines += [""] + [f"- {b}: {why}" for b, why in bench["missing"].items()]
