@@ -337,8 +337,12 @@ def run_case(case, backend, levels=None, configs=None) -> list[Run]:
 
 
 def rel_error(value, reference):
+    """|value − reference| / |reference|; 0 for 0 against 0 (e.g. no impacts in the periodic
+    clearance control), None where it is undefined (a missing value, or a nonzero value against 0)."""
     if value is None or reference is None:
         return None
+    if reference == 0:
+        return 0.0 if value == 0 else None
     return abs(value - reference) / abs(reference)
 
 
