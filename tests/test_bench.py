@@ -198,3 +198,23 @@ def test_rotating_beam_exudyn_finest_level():
     ref, _ = B.rotating_reference()
     for q, v in ref.items():
         assert abs(runs[0].values[q] - v) < 2e-3 * v, q     # measured <= 9.6e-4 (delta = 10)
+
+
+def test_records_take_a_zero_reference():
+    """The periodic clearance control has no impacts on the reference and the backends: the
+    records give 0 for 0 against 0 (they divided by zero there, and the run was lost), no
+    number for a nonzero value against 0; a configuration not run has no value."""
+    assert B.rel_error(0.0, 0.0) == 0.0 and B.rel_error(0.5, 0.0) is None and B.rel_error(None, 0.0) is None
+    run = B.Run("mujoco", 0, {})
+    run.values, run.notes, run.wall_s = {"impacts_per_rev_periodic": 0.0, "mle_benettin_periodic": -350.0}, {}, 1.0
+    rows = B.records("clearance_slider_crank", [run], {"impacts_per_rev_periodic": 0.0, "mle_benettin_periodic": -400.0,
+                                                      "mle_benettin": 400.0})
+    got = {r["quantity"]: r["rel_error"] for r in rows}
+    assert got == {"impacts_per_rev_periodic": 0.0, "mle_benettin_periodic": pytest.approx(0.125), "mle_benettin": None}
+
+
+def test_bench_config_is_refused_outside_the_clearance_case():
+    with pytest.raises(FlexchaosError, match="only with --case clearance-slider-crank"):
+        B.run_bench(["cantilever"], "fe", configs=["periodic"])
+    with pytest.raises(FlexchaosError, match="unknown configuration 'both'"):
+        B.run_bench(["clearance_slider_crank"], "fe", configs=["both"])
