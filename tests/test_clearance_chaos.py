@@ -239,9 +239,12 @@ _MUJOCO_PERIODIC = ("the surrogate test rejects mujoco's periodic record: its cy
 @pytest.mark.parametrize("backend, spp, name", [
     ("fe", 6000, "chaotic"), ("fe", 6000, "periodic"),
     pytest.param("mujoco", 200, "chaotic", marks=pytest.mark.mujoco),
-    pytest.param("mujoco", 200, "periodic", marks=[pytest.mark.mujoco, pytest.mark.xfail(strict=True, reason=_MUJOCO_PERIODIC)])])
+    pytest.param("mujoco", 200, "periodic", marks=[pytest.mark.mujoco, pytest.mark.xfail(strict=True, reason=_MUJOCO_PERIODIC)]),
+    pytest.param("exudyn", 200, "chaotic", marks=pytest.mark.exudyn),
+    pytest.param("exudyn", 200, "periodic", marks=pytest.mark.exudyn)])
 def test_backend_rows_on_full_records_agree_with_the_reference(backend, spp, name, controls):
-    """The bench's rows on full records (fe about 5 min of CPU per control, mujoco about 12): every
+    """The bench's rows on full records (fe about 5 min of CPU per control, mujoco about 12, exudyn
+    about 17): every
     indicator gives the reference's verdict, the 0-1 test on >= 1000 once-per-revolution
     samples; the largest exponent within 25 % of the reference's (clearance_mle_across_backends);
     the chaotic record's statistics within their tolerances."""
