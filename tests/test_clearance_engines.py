@@ -201,6 +201,7 @@ def test_exudyn_system_carries_the_impact_memory():
     assert system.omega1 / (2 * np.pi) == pytest.approx(206.18, rel=1e-3)      # the open-slider rod's f1
     system.advance(5e-4)
     assert system.get_state().size == 2 * system.n + 3 + 1               # [q, q̇, (v⁻, δ, δ̇), t]
+    assert system.approach_velocities().tolist() == [system.get_state()[2 * system.n]]
     assert system.state_weights()[2 * system.n:].sum() == 0 and not system.perturbation_basis()[2 * system.n:].any()
     _assert_restores_bit_for_bit(system)
 

@@ -479,6 +479,11 @@ class ExudynSystem:
     def state_weights(self) -> np.ndarray:
         return np.concatenate([np.ones(self.n), np.full(self.n, 1.0 / self.omega1), np.zeros(self.nm + 1)])
 
+    def approach_velocities(self) -> np.ndarray:
+        """(nc,): every clearance joint's impact memory now, the approach velocity v⁻ [m/s] of its
+        contact under way (0 in free flight): the history state that sets the contact's damping."""
+        return np.array([c.approach for c in self.sysm.contacts], float)
+
     def offset(self) -> np.ndarray:
         """(nc, 2): every clearance joint's journal centre relative to its bearing centre now, e
         [m] (``contact_ex``, ``contact_ey`` of a response), for records sampled from the system."""
