@@ -30,6 +30,7 @@ data.
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import tempfile
@@ -79,13 +80,17 @@ CF_CONVENTIONS = "CF-1.10"
 
 def package_versions(*names: str) -> dict[str, str]:
     """Installed versions of flexchaos, numpy, scipy, xarray and the given engine packages."""
-    out = {}
-    for n in ("flexchaos", "numpy", "scipy", "xarray", *names):
-        try:
-            out[n] = metadata.version(n)
-        except metadata.PackageNotFoundError:
-            out[n] = "not installed"
-    return out
+    return {n: _version(n) for n in ("flexchaos", "numpy", "scipy", "xarray", *names)}
+
+
+@functools.lru_cache(maxsize=None)
+def _version(name: str) -> str:
+    """One package's version, read once per process (every result's provenance asks for them:
+    reading the installed metadata cost about 8 ms per ``modes()`` call, 1 s per f1 sweep)."""
+    try:
+        return metadata.version(name)
+    except metadata.PackageNotFoundError:
+        return "not installed"
 
 
 def _attrs(kind: str, backend: str, model, settings: Mapping[str, Any], engines=()) -> dict:
