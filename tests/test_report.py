@@ -296,6 +296,9 @@ def _close(a, b, path=""):
         for i, (u, v) in enumerate(zip(a, b)):
             _close(u, v, f"{path}[{i}]")
     elif isinstance(a, float) and isinstance(b, float):
+        if np.isnan(a) or np.isnan(b):       # "no number" (e.g. a standard error of too few intervals) in both
+            assert np.isnan(a) and np.isnan(b), path
+            return
         assert a == pytest.approx(b, rel=1e-9, abs=1e-300), path
     else:
         assert a == b, path
