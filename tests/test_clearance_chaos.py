@@ -230,16 +230,11 @@ def test_clearance_compare_tables_flag_what_is_outside():
     assert text.count("**outside**") == 2
 
 
-_MUJOCO_PERIODIC = ("the surrogate test rejects mujoco's periodic record: its cycle repeats to only 5.5e-12 m "
-                    "(1e-7 of the signal), prediction error 1.7e-8 against its surrogates' 2.8e-8 (docs/bench.md); "
-                    "its 0-1 test is undecided (K = -0.57)")
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("backend, spp, name", [
     ("fe", 6000, "chaotic"), ("fe", 6000, "periodic"),
     pytest.param("mujoco", 200, "chaotic", marks=pytest.mark.mujoco),
-    pytest.param("mujoco", 200, "periodic", marks=[pytest.mark.mujoco, pytest.mark.xfail(strict=True, reason=_MUJOCO_PERIODIC)]),
+    pytest.param("mujoco", 200, "periodic", marks=pytest.mark.mujoco),   # with the step-count clock (docs/bench.md)
     pytest.param("exudyn", 200, "chaotic", marks=pytest.mark.exudyn),
     pytest.param("exudyn", 200, "periodic", marks=pytest.mark.exudyn)])
 def test_backend_rows_on_full_records_agree_with_the_reference(backend, spp, name, controls):
