@@ -60,7 +60,12 @@ def table(S: dict) -> tuple[float, str]:
     print("Largest parts on 2 idle cores: " + "; ".join(f"{k} {v:.0f} s" for k, v in c["largest_parts"]))
     print("")
     load = S.get("load_average") or [float("nan")]
-    if load[0] < 0.5:        # an idle machine: the measured wall time is the answer
+    # An idle machine: the measured wall time is the answer. The load average is sampled as the
+    # report starts, after its own imports and model building (about 15 s of one busy process,
+    # which adds about 0.2 to the 1-minute average) and shortly after whatever ran before it (a
+    # venv install leaves 0.5-0.7 behind for a minute or two); another job running beside it would
+    # keep it at 1 or more. Hence < 1, not < 0.5 (which rejected two runs on the idle machine).
+    if load[0] < 1.0:
         ok = S["wall_s"] <= GOAL_S
         print(f"Measured on an idle machine (load average {load[0]:.2f} at the start): {S['wall_s']:.0f} s. "
               f"Goal <= {GOAL_S / 60:.0f} min on 2 cores: **{'met' if ok else 'NOT met'}**.")

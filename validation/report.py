@@ -72,7 +72,7 @@ PRESETS = {
                         # exudyn (generalized-alpha) and mujoco (discrete) damp high modes: their own step
                         "other": {"dt": None, "t_transient": 2.0, "t_total": 8.0, "renorm_interval": 0.5}},
                     zero_one_periods=1000),
-    # every backend on the same grids, sized for 10 minutes on 2 cores (issue 14; measured 631-662 s; each part
+    # every backend on the same grids, sized for 10 minutes on 2 cores (issue 14; 565-566 s measured on the idle machine; each part
     # is measured in summary.json "cost" and printed by benchmarks/bench_preset.py). Exudyn and
     # MuJoCo cost 0.07-0.12 s CPU per simulated second (fe 0.002), so the grids are sized by
     # simulated time: sweep records of 52 s (the 20-s transient and 8 periods at the paper's ω;
