@@ -218,3 +218,15 @@ def test_bench_config_is_refused_outside_the_clearance_case():
         B.run_bench(["cantilever"], "fe", configs=["periodic"])
     with pytest.raises(FlexchaosError, match="unknown configuration 'both'"):
         B.run_bench(["clearance_slider_crank"], "fe", configs=["both"])
+
+
+def test_the_table_prints_a_quantity_without_a_reference():
+    """The periodic clearance control has no impacts on the reference, so its impact-velocity
+    quantiles have no reference value (None): the text table shows "-" there instead of
+    raising (it did, after the bench's JSON was written)."""
+    rows = [{"case": "clearance", "backend": "fe", "quantity": "v_impact_p10_periodic", "value": 0.2,
+             "reference": None, "rel_error": None, "wall_s": 1.0},
+            {"case": "clearance", "backend": "fe", "quantity": "mle_benettin", "value": 416.0,
+             "reference": 396.0, "rel_error": 0.05, "wall_s": 1.0}]
+    lines = B.format_table(rows).splitlines()
+    assert lines[1].split()[3:5] == ["0.2", "-"] and lines[2].split()[3:5] == ["416", "396"]

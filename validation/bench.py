@@ -456,5 +456,6 @@ def format_table(rows) -> str:
             continue
         v = "diverged" if r["value"] is None else f"{r['value']:.6g}"
         e = "-" if r["rel_error"] is None else f"{r['rel_error']:.2e}"
-        lines.append(f"{r['case']:<14}{r['backend']:<8}{r['quantity']:<22}{v:>13}{r['reference']:>13.6g}{e:>11}{r['wall_s']:>8.2f}")
+        ref = "-" if r.get("reference") is None else f"{r['reference']:.6g}"     # e.g. no impacts: no velocity quantile
+        lines.append(f"{r['case']:<14}{r['backend']:<8}{r['quantity']:<22}{v:>13}{ref:>13}{e:>11}{r['wall_s']:>8.2f}")
     return "\n".join(lines)
