@@ -320,18 +320,24 @@ def test_exudyn_system_sample_is_the_simulation_at_the_sampled_steps():
     internal contact steps each), every 5th sample and the impact table equal the response's
     bit for bit."""
     need("exudyn")
-    T = _period()
-    sim = backends.create("exudyn", load_model("clearance_slider_crank"))
-    dt = T / 200
+    _assert_sample_is_the_simulation("exudyn", min_impacts=10, check_time=True)
+
+
+def _assert_sample_is_the_simulation(backend, *, min_impacts, check_time=False):
+    """100 output steps at T/200 of the all-rigid benchmark: every 5th sample of the system's
+    sample() and its impact table equal simulate()'s bit for bit (and its times, ``check_time``)."""
+    dt = _period() / 200
+    sim = backends.create(backend, load_model("clearance_slider_crank"))
     ds = sim.simulate(t_end=100 * dt, dt=dt)
     rec = sim.dynamical_system(t_end=100 * dt, dt=dt).sample(100 * dt, 5)
     k = np.arange(5, 101, 5)
-    np.testing.assert_allclose(rec["t"], ds.time.values[k], rtol=0, atol=1e-15)
+    if check_time:
+        np.testing.assert_allclose(rec["t"], ds.time.values[k], rtol=0, atol=1e-15)
     for key in ("ex", "ey", "delta", "fn"):
         np.testing.assert_array_equal(rec[key][:, 0], ds[f"contact_{key}"].values[k, 0])
     cols = ("impact_joint", "impact_time", "impact_velocity", "impact_peak_force")
     imp = np.column_stack([ds[c].values for c in cols])
-    assert len(imp) >= 10
+    assert len(imp) >= min_impacts
     np.testing.assert_array_equal(rec["impacts"][:, :4], imp)
 
 
@@ -448,20 +454,7 @@ def test_mujoco_system_sample_is_the_simulation_at_the_sampled_steps():
     on the all-rigid benchmark at 200 output steps per revolution (60 internal contact steps
     each), every 5th sample and the impact table equal the response's bit for bit."""
     need("mujoco")
-    import math
-    model = load_model("clearance_slider_crank")
-    T = 2 * math.pi / model.trajectory.omega
-    sim = backends.create("mujoco", model)
-    dt = T / 200
-    ds = sim.simulate(t_end=100 * dt, dt=dt)
-    rec = sim.dynamical_system(t_end=100 * dt, dt=dt).sample(100 * dt, 5)
-    k = np.arange(5, 101, 5)
-    for key in ("ex", "ey", "delta", "fn"):
-        np.testing.assert_array_equal(rec[key][:, 0], ds[f"contact_{key}"].values[k, 0])
-    cols = ("impact_joint", "impact_time", "impact_velocity", "impact_peak_force")
-    imp = np.column_stack([ds[c].values for c in cols])
-    assert len(imp) >= 3
-    np.testing.assert_array_equal(rec["impacts"][:, :4], imp)
+    _assert_sample_is_the_simulation("mujoco", min_impacts=3)
 
 
 @pytest.mark.mujoco
