@@ -289,6 +289,29 @@ def duffing_stroboscopic(n: int, gamma: float = 0.5, *, delta: float = 0.3, omeg
     return out
 
 
+def stochastic_controls(n: int = 5000, seed: int = 0) -> dict[str, np.ndarray]:
+    """Linear stochastic series (no deterministic dynamics at all), sampled at unit interval:
+    first-order autoregressive (red) noise at three correlation times, a noise-driven damped
+    oscillator (second-order autoregressive, period about 63 samples) and a random walk. Their
+    nearest neighbours separate as the noise accumulates, so a divergence curve can rise as a
+    chaotic one does; the surrogate test's linear-Gaussian null is true for every one of them."""
+    rng = np.random.default_rng(seed)
+
+    def ar(coefs):
+        e = rng.standard_normal(n + 1000)
+        x = np.zeros(n + 1000)
+        for i in range(len(coefs), x.size):
+            x[i] = sum(c * x[i - 1 - k] for k, c in enumerate(coefs)) + e[i]
+        return x[1000:]               # the first 1000 samples: the start-up transient
+    return {
+        "red noise, AR(1) phi = 0.9": ar((0.9,)),
+        "red noise, AR(1) phi = 0.99": ar((0.99,)),
+        "red noise, AR(1) phi = 0.999": ar((0.999,)),
+        "noise-driven damped oscillator, AR(2)": ar((2 * 0.99 * math.cos(0.1), -0.99 ** 2)),
+        "random walk": np.cumsum(rng.standard_normal(n)),
+    }
+
+
 def periodic_series(n: int, dt: float, freqs=(1.0,), amps=None, phases=None) -> np.ndarray:
     """Sum of sinusoids (periodic when the frequencies are commensurate)."""
     t = np.arange(n) * dt

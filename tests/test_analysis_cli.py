@@ -32,6 +32,8 @@ def files(tmp_path_factory):
     np.save(d / "nan.npy", bad)
     np.save(d / "short.npy", henon[:40])
     np.save(d / "henon2000.npy", ts.henon_series(2000))
+    t_uneven = t * (1 + 1e-3 * np.sin(t))
+    np.savetxt(d / "uneven.csv", np.column_stack([t_uneven, henon]), delimiter=",", header="time,x", comments="")
     return d
 
 
@@ -49,6 +51,15 @@ def test_lyapunov_json_from_npy_csv_nc(files, capsys):
     assert b["column"] == "x" and b["mle"] == a["mle"]            # first non-time column
     c = _json(capsys, ["lyapunov", str(files / "henon.nc"), "--dt", "1", "--column", "x", "--json"])
     assert c["mle"] == a["mle"]
+
+
+def test_lyapunov_dt_from_the_files_time(files, capsys):
+    """Without --dt the step comes from the file's time: a .nc time coordinate or a .csv time
+    column (the README's ``flexchaos lyapunov run.nc --column x``); the same result as with it."""
+    a = _json(capsys, ["lyapunov", str(files / "henon.nc"), "--column", "x", "--json"])
+    b = _json(capsys, ["lyapunov", str(files / "henon.nc"), "--column", "x", "--dt", "1", "--json"])
+    c = _json(capsys, ["lyapunov", str(files / "henon.csv"), "--json"])
+    assert a["dt"] == b["dt"] == c["dt"] == 1.0 and a["mle"] == b["mle"] == c["mle"]
 
 
 def test_lyapunov_text_output(files, capsys):
@@ -112,6 +123,8 @@ def test_zero_one_once_per_forcing_period(tmp_path, capsys):
     (["lyapunov", "{d}/henon.npy", "--dt", "1", "--prefilter", "wide"], "--prefilter must be 'auto' or an odd integer"),
     (["lyapunov", "{d}/henon.npy", "--dt", "1", "--denoise", "1.5"], "--denoise must be 'auto' or a noise level"),
     (["lyapunov", "{d}/henon.npy", "--dt", "1", "--denoise", "strong"], "--denoise must be 'auto' or a noise level"),
+    (["lyapunov", "{d}/henon.npy"], "henon.npy: no time coordinate or time column"),
+    (["lyapunov", "{d}/uneven.csv"], "its time values are not uniformly spaced"),
     (["zero-one", "{d}/short.npy"], "needs at least 100"),
     (["zero-one", "{d}/henon.csv", "--column", "nope"], "available: time, x, x2"),
 ])
@@ -162,3 +175,24 @@ def test_lyapunov_jacobian_option(files, capsys):
     assert main(["lyapunov", f"{files}/henon.npy", "--dt", "1", "--jacobian", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["mle_jacobian"] > 0 and out["parameters"]["jacobian_step"] == 1
+
+
+def test_lyapunov_surrogates_option(files, capsys, series):
+    """--surrogates N tests the series against IAAFT surrogates (a linear Gaussian process): on a
+    chaotic flow (the shipped classic Rössler record) the null is rejected; on red noise (a fixed
+    draw of ``stochastic_controls``, p = 0.5 there, far from 5 %) it is not, and the text says the
+    series is consistent with linear stochastic dynamics. Without the option a divergent verdict
+    carries the note that divergence alone is not chaos. Fewer than 19 surrogates exit 2."""
+    np.save(files / "rossler3000.npy", series("rossler_classic_x")[:3000])
+    np.save(files / "red.npy", ts.stochastic_controls(3000, seed=0)["red noise, AR(1) phi = 0.999"])
+    a = _json(capsys, ["lyapunov", str(files / "rossler3000.npy"), "--dt", "0.1", "--surrogates", "19", "--json"])
+    assert a["surrogate_test"]["null"] == "iaaft" and a["surrogate_test"]["n_surrogates"] == 19
+    assert a["surrogate_test"]["rejected"] is True and a["surrogate_test"]["p_value"] == 0.05
+    b = _json(capsys, ["lyapunov", str(files / "red.npy"), "--dt", "1", "--surrogates", "19", "--json"])
+    assert b["surrogate_test"]["rejected"] is False and b["surrogate_test"]["p_value"] > 0.2
+    assert main(["lyapunov", str(files / "red.npy"), "--dt", "1", "--surrogates", "19"]) == 0
+    assert "NOT rejected: the series is consistent with linear stochastic dynamics" in capsys.readouterr().out
+    assert main(["lyapunov", str(files / "henon.npy"), "--dt", "1"]) == 0
+    assert "exponential divergence alone is not chaos" in capsys.readouterr().out
+    assert main(["lyapunov", str(files / "henon.npy"), "--dt", "1", "--surrogates", "5"]) == 2
+    assert "--surrogates must be at least 19" in capsys.readouterr().err

@@ -6,6 +6,9 @@ import json
 
 from ..errors import InputError
 
+#: the fewest surrogates ``--surrogates`` accepts: a one-sided rank test at 5 % needs 19
+SURROGATES_MIN = 19
+
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
@@ -13,7 +16,9 @@ def register(subparsers) -> None:
         description="Largest Lyapunov exponent by Rosenstein's method [1/s]. SERIES is .csv (header "
                     "row; first column or --column), .npy (1-D) or .nc (variable via --column).")
     p.add_argument("series", metavar="SERIES")
-    p.add_argument("--dt", type=float, required=True, help="sampling interval [s]")
+    p.add_argument("--dt", type=float,
+                   help="sampling interval [s]; default: the step of the file's time (a .nc time coordinate "
+                        "or a .csv column named time or t; a .npy file needs --dt)")
     p.add_argument("--column", help="column (.csv) or variable (.nc) to analyse")
     p.add_argument("--delay", type=int, help="embedding delay [samples] (default: automatic)")
     p.add_argument("--dim", type=int, help="embedding dimension (default: Cao's method)")
@@ -33,6 +38,10 @@ def register(subparsers) -> None:
     p.add_argument("--jacobian", action="store_true",
                    help="also the exponent from local linear maps on the same embedding (Sano & Sawada), "
                         "a cross-check: positive on some regular signals too, so not a test for chaos")
+    p.add_argument("--surrogates", type=int, metavar="N", default=None,
+                   help="also test the series against N IAAFT surrogates (a linear Gaussian process, observed "
+                        "through a monotone function; N >= 19 for a 5 %% test, 39 usual): exponential "
+                        "divergence alone does not exclude linear stochastic dynamics (red noise can show it)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_lyapunov)
 
@@ -58,7 +67,7 @@ def register(subparsers) -> None:
 def _lyapunov(args) -> int:
     from ..analysis.io import read_series
     from ..analysis.rosenstein import lyapunov_rosenstein
-    if not args.dt > 0:
+    if args.dt is not None and not args.dt > 0:
         raise InputError(f"--dt must be positive, got {args.dt}")
     pre = args.prefilter
     if pre is not None and pre != "auto":
@@ -75,16 +84,26 @@ def _lyapunov(args) -> int:
         if den is None or not 0 < den < 1:
             raise InputError(f"--denoise must be 'auto' or a noise level between 0 and 1 (a fraction of the "
                              f"standard deviation), got {args.denoise!r}")
-    x, name, _ = read_series(args.series, args.column)
+    if args.surrogates is not None and args.surrogates < SURROGATES_MIN:
+        raise InputError(f"--surrogates must be at least {SURROGATES_MIN} (a one-sided test at 5 % needs 19), "
+                         f"got {args.surrogates}")
+    x, name, time = read_series(args.series, args.column)
+    dt = args.dt if args.dt is not None else _time_step(args.series, time)
+    sur = None
     try:
-        res = lyapunov_rosenstein(x, args.dt, delay=args.delay, dim=args.dim, max_steps=args.max_steps,
+        res = lyapunov_rosenstein(x, dt, delay=args.delay, dim=args.dim, max_steps=args.max_steps,
                                   prefilter=pre, denoise=den, jacobian=args.jacobian, fit=args.fit)
+        if args.surrogates is not None:
+            from ..analysis.surrogates import surrogate_test
+            sur = surrogate_test(x, null="iaaft", n_surrogates=args.surrogates)
     except InputError as exc:
         raise InputError(f"{args.series}: column {name!r}: {exc}") from None
     if args.json:
         d = res.to_dict()
         d["series"] = str(args.series)
         d["column"] = name
+        if sur is not None:
+            d["surrogate_test"] = {k: v for k, v in sur.to_dict().items() if k != "surrogate_statistics"}
         print(json.dumps(d))
     else:
         verdict = "exponential divergence" if res.exponential_divergence else "NO exponential divergence"
@@ -98,7 +117,28 @@ def _lyapunov(args) -> int:
             print(f"  local-Jacobian cross-check: {res.mle_jacobian:.4g} 1/s (a second number, not a test for chaos)")
         for note in res.notes:
             print(f"  note: {note}")
+        if sur is not None:
+            print(f"  surrogate test (IAAFT, {sur.n_surrogates} surrogates, nonlinear prediction error): p = "
+                  f"{sur.p_value:.3g}, the linear Gaussian null is "
+                  + ("rejected (nonlinear determinism)" if sur.rejected else
+                     "NOT rejected: the series is consistent with linear stochastic dynamics"
+                     + (" (so its divergence is no evidence of chaos)" if res.exponential_divergence else "")))
+        elif res.exponential_divergence:
+            print("  note: exponential divergence alone is not chaos: slowly correlated noise can show it "
+                  "too; --surrogates 39 tests against a linear stochastic process")
     return 0
+
+
+def _time_step(path, time) -> float:
+    """The uniform step of a series file's time values, for a command given no --dt."""
+    import numpy as np
+    if time is None or len(time) < 2:
+        raise InputError(f"{path}: no time coordinate or time column to take the sampling interval from; give --dt")
+    steps = np.diff(np.asarray(time, dtype=float))
+    if not steps.mean() > 0 or np.ptp(steps) > 1e-6 * abs(steps.mean()):
+        raise InputError(f"{path}: its time values are not uniformly spaced (steps {steps.min():.6g} to "
+                         f"{steps.max():.6g}); resample the series or give --dt")
+    return float(steps.mean())
 
 
 def _zero_one(args) -> int:
