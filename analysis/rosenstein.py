@@ -30,10 +30,13 @@ What this implementation adds (see docs/analysis.md):
   component of each separation along the local flow direction, which a flow does not stretch
   exponentially (docs/analysis.md has the measured effect).
 * A verdict, ``exponential_divergence``: True only if the fitted line rises by at least
-  ``min_rise`` (one e-fold) across the window with R^2 >= ``min_r2``, and the separations grow to
-  at least ``MIN_PLATEAU_FRACTION`` of the attractor's size. Regular signals give a flat or
-  oscillating y(i) whose rise is far below one e-fold; an orbit repeating to rounding or to a
-  solver's tolerance gives a divergence that stops at the noise level.
+  ``min_rise`` (one e-fold) across the window with R^2 >= ``min_r2``, the separations grow to
+  at least ``MIN_PLATEAU_FRACTION`` of the attractor's size, and the record spans at least
+  ``MIN_RECORD_PERIODS`` mean periods. Regular signals give a flat or oscillating y(i) whose rise
+  is far below one e-fold; an orbit repeating to rounding or to a solver's tolerance gives a
+  divergence that stops at the noise level; a record of a few mean periods of slowly correlated
+  noise can rise as chaos does. Exponential divergence is not chaos by itself: linear stochastic
+  dynamics is excluded by a surrogate test (:mod:`flexchaos.analysis.surrogates`), not here.
 * ``prefilter`` (an option, off by default): a centred Savitzky-Golay smoothing filter (order 2,
   a FIR filter) applied before embedding, against observational noise. A FIR filter is a fixed
   linear map of a longer delay vector, so it leaves the exponents unchanged (Broomhead, Huke &
@@ -93,6 +96,13 @@ TANGENT_SAMPLES = 20.0
 #: and their "divergence" stops at that noise level (5e-8 of the size on exudyn's periodic clearance
 #: control, 3e-10 on the reference's, docs/bench.md)
 MIN_PLATEAU_FRACTION = 1e-3
+#: the verdict: the record must span at least this many mean periods. The neighbours are at least a
+#: mean period apart in time; in a record of a few mean periods they come from a handful of passes,
+#: and a slow drift separates them as divergence would: 4 of 20 draws of red noise with phi = 0.999
+#: (6-9 mean periods in 5000 samples) and 3 of 20 random walks (5-14) were "divergent" without this
+#: rule (benchmarks/accuracy_lyapunov.py, 2026-12-17). The chaotic records of the accuracy table
+#: span 34-445 mean periods, the robot's and the clearance controls' hundreds.
+MIN_RECORD_PERIODS = 20.0
 #: fit="auto": the models the window's curve is fitted with (see :func:`offset_fit`)
 FIT_MODELS = ("auto", "line", "offset")
 #: fit="auto" keeps the line unless the growing part of the offset model is at least this many
@@ -112,7 +122,9 @@ class LyapunovResult:
         Slope of the fitted line divided by dt [1/s] (the paper's number). NaN if no usable
         neighbour pairs exist.
     exponential_divergence : bool
-        The verdict: the fitted line rises by >= ``min_rise`` e-folds with R^2 >= ``min_r2``.
+        The verdict: the fitted model rises by >= ``min_rise`` e-folds with R^2 >= ``min_r2``, the
+        separations saturate at >= ``MIN_PLATEAU_FRACTION`` of the attractor's size, and the
+        record spans >= ``MIN_RECORD_PERIODS`` mean periods (module docstring).
     divergence_rise : float
         Rise of the fitted line across the window, ``slope * (i1 - i0)`` [e-folds].
     r2 : float
@@ -370,7 +382,7 @@ def _fitted(prep: dict, *, fit_range, fit_fractions, min_rise, min_r2, jacobian,
               "tangent_half_width": q, "smoothing_steps": None,
               "prefilter": prefilter, "prefilter_width": width, "denoise": denoise,
               "noise_level": None if levels is None else [float(v) for v in levels],
-              "fit_model": None, "plateau_fraction": None}      # None: no curve to fit
+              "fit_model": None, "plateau_fraction": None, "record_periods": None}   # None: no curve to fit
     common = dict(delay=delay, embedding_dimension=dim, mean_period=p_steps * dt,
                   mean_period_steps=p_steps, theiler_window=theiler, n_points=n, n_channels=n_ch,
                   dt=dt, max_steps=max_steps, n_references=n_full, times=times,
@@ -437,7 +449,10 @@ def _fitted(prep: dict, *, fit_range, fit_fractions, min_rise, min_r2, jacobian,
         notes.append("y(i) has not reached a plateau within the horizon; consider a larger max_steps")
     plateau_fraction = float(np.exp(plateau) / prep["scale"]) if prep["scale"] > 0 else float("nan")
     params["plateau_fraction"] = plateau_fraction
-    verdict = bool(rise >= min_rise and r2 >= min_r2 and slope > 0 and plateau_fraction >= MIN_PLATEAU_FRACTION)
+    periods = n / p_steps if p_steps > 0 else float("inf")
+    params["record_periods"] = float(periods)
+    verdict = bool(rise >= min_rise and r2 >= min_r2 and slope > 0 and plateau_fraction >= MIN_PLATEAU_FRACTION
+                   and periods >= MIN_RECORD_PERIODS)
     if not verdict:
         why = []
         if rise < min_rise:
@@ -448,6 +463,10 @@ def _fitted(prep: dict, *, fit_range, fit_fractions, min_rise, min_r2, jacobian,
             why.append(f"the separations stop growing at {plateau_fraction:.1e} of the attractor's size "
                        f"(< {MIN_PLATEAU_FRACTION:g}): the divergence of rounding or solver noise on an orbit "
                        "that repeats, not of a chaotic attractor, whose separations grow to its size")
+        if not periods >= MIN_RECORD_PERIODS:
+            why.append(f"the record spans {periods:.1f} mean periods (< {MIN_RECORD_PERIODS:g}): its neighbours come "
+                       "from a few passes, and a slow drift (correlated noise, a random walk) would separate them "
+                       "as divergence does; a longer record is needed for a verdict")
         notes.append("no exponential divergence: " + "; ".join(why))
     mle_jac = float("nan")
     if jacobian:

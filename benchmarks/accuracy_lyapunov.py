@@ -1,6 +1,6 @@
 """Accuracy of the largest-exponent estimators on systems with known exponents.
 
-    python benchmarks/accuracy_lyapunov.py                  # print the tables (about 50 min of CPU)
+    python benchmarks/accuracy_lyapunov.py                  # print the tables (20 records per row)
     python benchmarks/accuracy_lyapunov.py --write-docs     # and put them into docs/analysis.md
     python benchmarks/accuracy_lyapunov.py --systems logistic,henon   # only these rows (exploring)
 
@@ -8,16 +8,20 @@ Rows: the logistic and Hénon maps, the Lorenz flow at two parameter sets, two s
 (Rössler, Sprott's jerk flow), a hyperchaotic flow (Rössler 1979), each clean and with 1 % and
 5 % observational noise (Gaussian, standard deviation a fraction of the series'), x observed,
 at Rosenstein's lengths (N = 500 for the maps, 5000 for the flows). Each row is the mean over
-``--realisations`` records (other initial conditions for the maps, disjoint stretches of one
-trajectory for the flows, independent noise), with the scatter; the
+``--realisations`` records (20 by default; other initial conditions for the maps, disjoint
+stretches of one trajectory for the flows, independent noise), with the scatter and the standard
+error of the mean (with 5 records, until 2026-12-17, a row's mean moved by up to 12 points between
+record sets: the classic Rössler at 5 % noise read -13 % on five records and -22 % on twenty); the
 reference is the exponent from the equations (QR on the variational equations for the flows,
 ln 2 and the long Benettin value for the maps), recomputed here. Targets (issue 10): maps within
 10 %, flows within 15 %, noisy variants within 25 %, and the divergence verdict true on every
 chaotic row and false on the regular controls. Held-out rows (other observables, Rössler at
 c = 10) are shown below the table with the same columns but no target. Beside them: the same
 records' local-Jacobian exponent (``jacobian=True``), the clean flows with
-``distance="transverse"``, and every row again with the noise option that applies to it
-(``denoise="auto"`` on maps, ``prefilter="auto"`` on flows).
+``distance="transverse"``, every row again with the noise option that applies to it
+(``denoise="auto"`` on maps, ``prefilter="auto"`` on flows), the regular controls (the noisy ones
+drawn once per record), and linear stochastic series (red noise, a noise-driven oscillator, a
+random walk) with the surrogate test beside the verdict.
 """
 
 from __future__ import annotations
@@ -33,14 +37,17 @@ from pathlib import Path
 import numpy as np
 
 from flexchaos.analysis import testsystems as ts
+from flexchaos.analysis._util import AnalysisInputError
 from flexchaos.analysis.benettin import benettin_lle
 from flexchaos.analysis.rosenstein import lyapunov_rosenstein
+from flexchaos.analysis.surrogates import surrogate_test
 from flexchaos.analysis.sweep import make_executor
 
 DOCS = Path(__file__).resolve().parents[1] / "docs" / "analysis.md"
 BEGIN, END = "<!-- accuracy-table:begin -->", "<!-- accuracy-table:end -->"
 TARGET = {"map": 0.10, "flow": 0.15, "noisy": 0.25}
 NOISE = (0.0, 0.01, 0.05)
+MAPS = ("logistic", "henon")
 
 
 def _say(msg):
@@ -92,41 +99,41 @@ def references(t_scale: float = 1.0, batches: int = 8, only=None) -> dict:
 RECORD_GAP = 37.0
 
 
-def _record(system: str, seed: int, n: int | None = None):
-    """Record ``seed`` of a system (a future of the array; all state components for a flow).
-    Maps: other initial conditions. Flows: disjoint stretches of one trajectory,
-    ``RECORD_GAP`` time units apart (several Lyapunov times, so the records are as good as
-    independent). Until 2026-12-16 the flow records started 37 time units apart, so at dt = 0.1
-    (records of 500 time units) the five overlapped: one trajectory of 650 time units, and
-    their scatter was no scatter between records."""
-    n = n or (500 if system in ("logistic", "henon") else 5000)
+def records(system: str, n_real: int, n: int | None = None) -> list[np.ndarray]:
+    """The ``n_real`` records of a system (all state components for a flow). Maps: other
+    initial conditions. Flows: disjoint stretches of one trajectory, ``RECORD_GAP`` time units
+    apart (several Lyapunov times, so the records are as good as independent), cut from one
+    integration: the same bytes as integrating each record's start afresh (the same RK4 steps
+    from the same state), at a cost linear in ``n_real``. Until 2026-12-16 the flow records
+    started 37 time units apart, so at dt = 0.1 (records of 500 time units) the five overlapped:
+    one trajectory of 650 time units, and their scatter was no scatter between records."""
+    n = n or (500 if system in MAPS else 5000)
     if system == "logistic":
-        return _submit(ts.logistic_series, n, x0=0.1013 + 0.0371 * seed)
+        return [ts.logistic_series(n, x0=0.1013 + 0.0371 * s / (1 + s // 20)) for s in range(n_real)]
     if system == "henon":
-        return _submit(ts.henon_series, n, x0=(0.1 + 0.02 * seed, 0.1))
+        return [ts.henon_series(n, x0=(0.1 + 0.02 * (s % 20), 0.1 + 0.01 * (s // 20))) for s in range(n_real)]
     fl = ts.FLOWS[system]
-    return _submit(ts.flow_series, system, n, transient=fl.transient + seed * (n * fl.dt + RECORD_GAP), full=True)
+    stride = n + int(round(RECORD_GAP / fl.dt))
+    x = ts.flow_series(system, (n_real - 1) * stride + n, transient=fl.transient, full=True)
+    return [x[k * stride:k * stride + n] for k in range(n_real)]
 
 
 _RECORDS: dict = {}
 
 
+def prefetch_records(systems, n_real: int) -> None:
+    """Start every system's integration on the executor (the records are cached for the tables)."""
+    for system in systems:
+        if system not in _RECORDS:
+            _RECORDS[system] = _submit(records, system, n_real)
+
+
 def _series(system: str, seed: int, component: int = 0):
     """Record ``seed`` of a system, the observed component: (x, dt)."""
-    if (system, seed) not in _RECORDS:
-        _RECORDS[system, seed] = _record(system, seed)
-    x = _RECORDS[system, seed].result()
-    if system in ("logistic", "henon"):
+    x = _RECORDS[system].result()[seed]
+    if system in MAPS:
         return x, 1.0
     return x[:, component], ts.FLOWS[system].dt
-
-
-def prefetch_records(systems, n_real: int) -> None:
-    """Start every record's integration on the executor (they are cached for the tables)."""
-    for system in systems:
-        for s in range(n_real):
-            if (system, s) not in _RECORDS:
-                _RECORDS[system, s] = _record(system, s)
 
 
 def _estimate(x, dt, noise, rng, **kw):
@@ -141,7 +148,6 @@ def _estimate_one(x, dt, **kw):
     return r.mle, r.exponential_divergence, r.mle_jacobian, r.mle_line, r.parameters["fit_model"] == "line + offset"
 
 
-MAPS = ("logistic", "henon")
 #: the noise options, each where its "auto" applies: Schreiber's noise reduction on the maps, the
 #: Savitzky-Golay prefilter on the flows
 NOISE_OPTIONS = {"map": {"denoise": "auto"}, "flow": {"prefilter": "auto"}}
@@ -180,17 +186,77 @@ def chaotic_rows(ref: dict, n_real: int, systems=None, components=(0,), noises=N
     return rows
 
 
-def regular_rows() -> list[dict]:
+def _regular_one(x, step):
+    r = lyapunov_rosenstein(x, step, jacobian=True)
+    o = lyapunov_rosenstein(x, step, prefilter="auto", denoise="auto")
+    return r.mle, r.divergence_rise, r.exponential_divergence, r.mle_jacobian, o.divergence_rise, \
+        o.exponential_divergence
+
+
+def regular_rows(n_real: int = 1) -> list[dict]:
+    """The regular controls; the two with noise drawn ``n_real`` times (seeds 7, 8, ...)."""
     n, dt = 5000, 0.01
     cases = {**ts.regular_controls(n, dt), "logistic r = 3.55 (period 8, N = 2000)": ts.logistic_series(2000, r=3.55)}
+    noisy = [name for name in cases if "noise" in name]
+    draws = {name: [cases[name]] for name in cases}
+    for k in range(1, n_real):
+        again = ts.regular_controls(n, dt, seed=7 + k)
+        for name in noisy:
+            draws[name].append(again[name])
+    pending = {name: [_submit(_regular_one, x, 1.0 if "logistic" in name else dt) for x in xs]
+               for name, xs in draws.items()}
     out = []
-    for name, x in cases.items():
-        step = 1.0 if "logistic" in name else dt
-        r = lyapunov_rosenstein(x, step, jacobian=True)
-        o = lyapunov_rosenstein(x, step, prefilter="auto", denoise="auto")
-        out.append({"system": name, "mle": r.mle, "rise": r.divergence_rise, "diverging": r.exponential_divergence,
-                    "jacobian": r.mle_jacobian,
-                    "rise_options": o.divergence_rise, "diverging_options": o.exponential_divergence})
+    for name, futures in pending.items():
+        est = [f.result() for f in futures]
+        col = lambda k: np.array([e[k] for e in est], float)      # noqa: E731
+        out.append({"system": name, "n": len(est), "mle": float(np.mean(col(0))), "rise": float(np.max(col(1))),
+                    "diverging": int(sum(e[2] for e in est)), "jacobian": float(np.mean(col(3))),
+                    "rise_options": float(np.max(col(4))), "diverging_options": int(sum(e[5] for e in est))})
+    return out
+
+
+#: the surrogate test of the stochastic table: IAAFT null (a linear Gaussian process), 39
+#: surrogates, one-sided at 5 %: under the null about 1 record in 20 is rejected by chance
+SURROGATES = {"null": "iaaft", "n_surrogates": 39, "alpha": 0.05}
+
+
+def _stochastic_one(x, dt, seed):
+    """(rise, verdict, verdict with the noise options, null rejected, refusals) of one series; an
+    estimate the estimator refuses (a record too short for its mean period once prefiltered: red
+    noise's mean period is long) has no verdict of divergence and is counted as refused."""
+    def verdict(**kw):
+        try:
+            r = lyapunov_rosenstein(x, dt, **kw)
+        except AnalysisInputError:
+            return float("nan"), False, 1
+        return r.divergence_rise, r.exponential_divergence, 0
+    rise, div, ref0 = verdict()
+    _, div_o, ref1 = verdict(prefilter="auto", denoise="auto")
+    s = surrogate_test(x, seed=seed, **SURROGATES)
+    return rise, div, div_o, s.rejected, ref0 + ref1
+
+
+def stochastic_rows(n_real: int, chaotic=("rossler", "rossler_classic", "sprott_jerk", "lorenz", "lorenz_wolf",
+                                           "rossler_hyper"), noise: float = 0.05) -> list[dict]:
+    """Linear stochastic series (``ts.stochastic_controls``, ``n_real`` draws each) and, for
+    contrast, the chaotic flows' records at ``noise``: the divergence verdict and the surrogate
+    test on each."""
+    pending = {}
+    for k in range(n_real):
+        for name, x in ts.stochastic_controls(5000, seed=k).items():
+            pending.setdefault((name, "stochastic"), []).append(_submit(_stochastic_one, x, 1.0, k))
+    for system in chaotic:
+        rng = np.random.default_rng(3000 + int(noise * 1000))
+        for k in range(n_real):
+            x, dt = _series(system, k)
+            x = x + noise * x.std() * rng.standard_normal(x.size)
+            pending.setdefault((system, "chaotic"), []).append(_submit(_stochastic_one, x, dt, k))
+    out = []
+    for (name, kind), futures in pending.items():
+        est = [f.result() for f in futures]
+        out.append({"system": name, "kind": kind, "n": len(est), "rise": float(np.nanmax([e[0] for e in est])),
+                    "diverging": int(sum(e[1] for e in est)), "diverging_options": int(sum(e[2] for e in est)),
+                    "rejected": int(sum(e[3] for e in est)), "refused": int(sum(e[4] for e in est))})
     return out
 
 
@@ -202,8 +268,19 @@ def _name(row):
     return f"{row['system'].replace('_', ' ')} ({fl.kind}; {p})"
 
 
-def format_tables(rows, held_out, regular, transverse=None, prefiltered=None) -> str:
-    lines = ["| system | observed | noise | N | reference (± s.e.) | mean ± sd (n) | error of the mean | target | "
+def _se(row) -> float:
+    """Standard error of a row's mean, relative to its reference."""
+    return row["sd"] / math.sqrt(row["n"]) / row["ref"] if row["n"] > 1 else float("nan")
+
+
+def _count(k: int, n: int) -> str:
+    """``k/n`` records with the verdict divergent (a regular control's must be 0: bold otherwise)."""
+    text = f"{k}/{n}" if n > 1 else ("yes" if k else "no")
+    return f"**{text}**" if k else text
+
+
+def format_tables(rows, held_out, regular, transverse=None, prefiltered=None, stochastic=None) -> str:
+    lines = ["| system | observed | noise | N | reference (± s.e.) | mean ± sd (n) | error of the mean (± s.e.) | target | "
              "verdict divergent | inside | offset fits | straight line only (error) |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     n_in = 0
@@ -215,7 +292,7 @@ def format_tables(rows, held_out, regular, transverse=None, prefiltered=None) ->
         se = r.get("ref_se")
         lines.append(f"| {_name(r)} | {r['component']} | {r['noise']:.0%} | {r['N']} | {r['ref']:.4f}"
                      f"{'' if not se else f' ± {se:.4f}'} | "
-                     f"{r['mean']:.4f} ± {r['sd']:.4f} ({r['n']}) | {err:+.1%} | {tgt:.0%} | "
+                     f"{r['mean']:.4f} ± {r['sd']:.4f} ({r['n']}) | {err:+.1%} ± {_se(r):.1%} | {tgt:.0%} | "
                      f"{r['diverging']}/{r['n']} | {'yes' if ok else '**no**'} | {r['offset_fits']}/{r['n']} | "
                      f"{r['line_mean']:.4f} ({r['line_mean'] / r['ref'] - 1:+.1%}) |")
     lines.append("")
@@ -258,7 +335,7 @@ def format_tables(rows, held_out, regular, transverse=None, prefiltered=None) ->
             n_def += abs(r["mean"] / r["ref"] - 1) <= tgt and r["diverging"] == r["n"]
             opt = "denoise" if r["system"] in MAPS else "prefilter"
             lines.append(f"| {_name(r)} | {r['noise']:.0%} | {opt} | {r['mean']:.4f} ({r['mean'] / r['ref'] - 1:+.1%}) | "
-                         f"{p['mean']:.4f} ± {p['sd']:.4f} ({err:+.1%}) | {p['diverging']}/{p['n']} | "
+                         f"{p['mean']:.4f} ± {p['sd']:.4f} ({err:+.1%} ± {_se(p):.1%}) | {p['diverging']}/{p['n']} | "
                          f"{'yes' if ok else '**no**'} |")
         lines += ["", f"{n_pf} of {len(shown)} rows inside their target with the option ({n_def} without)."]
     if held_out:
@@ -269,17 +346,32 @@ def format_tables(rows, held_out, regular, transverse=None, prefiltered=None) ->
             lines.append(f"| {_name(r)} | {r['component']} | {r['noise']:.0%} | {r['ref']:.4f} | "
                          f"{r['mean']:.4f} ± {r['sd']:.4f} ({r['n']}) | {r['mean'] / r['ref'] - 1:+.1%} | "
                          f"{r['diverging']}/{r['n']} |")
-    lines += ["", "Regular controls (N = 5000, dt = 0.01): the verdict must be false, also with "
+    n_draws = max(r["n"] for r in regular)
+    lines += ["", "Regular controls (N = 5000, dt = 0.01; the two with noise drawn "
+              f"{n_draws} times): the verdict must be false, also with "
               "`prefilter=\"auto\", denoise=\"auto\"`.", "",
-              "| signal | slope [1/s] | rise [e-folds] | verdict divergent | with the noise options: rise, verdict | "
-              "local Jacobian [1/s] |", "|---|---|---|---|---|---|"]
+              "| signal | slope [1/s] | largest rise [e-folds] | verdict divergent | with the noise options: largest rise, "
+              "verdict | local Jacobian [1/s] |", "|---|---|---|---|---|---|"]
     for r in regular:
         mle = "—" if not np.isfinite(r["mle"]) else f"{r['mle']:.3f}"
         rise = "—" if not np.isfinite(r["rise"]) else f"{r['rise']:.2f}"
         ro = "—" if not np.isfinite(r["rise_options"]) else f"{r['rise_options']:.2f}"
-        lines.append(f"| {r['system']} | {mle} | {rise} | {'**yes**' if r['diverging'] else 'no'} | "
-                     f"{ro}, {'**yes**' if r['diverging_options'] else 'no'} | "
+        lines.append(f"| {r['system']} | {mle} | {rise} | {_count(r['diverging'], r['n'])} | "
+                     f"{ro}, {_count(r['diverging_options'], r['n'])} | "
                      f"{'—' if not np.isfinite(r['jacobian']) else format(r['jacobian'], '.3f')} |")
+    if stochastic:
+        lines += ["", "Linear stochastic series (N = 5000, unit sampling interval; "
+                  f"{stochastic[0]['n']} draws each) and, for contrast, the chaotic flows' records at 5 % noise: "
+                  "the divergence verdict, and the surrogate test against a linear Gaussian process "
+                  f"(`surrogate_test`, IAAFT, {SURROGATES['n_surrogates']} surrogates, one-sided at "
+                  f"{SURROGATES['alpha']:.0%}: under the null about one record in 20 is rejected by chance).", "",
+                  "| series | largest rise [e-folds] | verdict divergent | with the noise options | "
+                  "linear Gaussian null rejected |", "|---|---|---|---|---|"]
+        for r in stochastic:
+            name = r["system"] if r["kind"] == "stochastic" else f"{_name(r)}, 5 % noise (chaotic)"
+            refused = f" ({r['refused']} refused: too short once prefiltered)" if r["refused"] else ""
+            lines.append(f"| {name} | {r['rise']:.2f} | {r['diverging']}/{r['n']} | "
+                         f"{r['diverging_options']}/{r['n']}{refused} | {r['rejected']}/{r['n']} |")
     return "\n".join(lines)
 
 
@@ -296,7 +388,8 @@ def write_docs(table: str, header: str) -> None:
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--realisations", type=int, default=5)
+    ap.add_argument("--realisations", type=int, default=20,
+                    help="records per row (default 20: the error of a row's mean is then about a fifth of one record's scatter)")
     ap.add_argument("--write-docs", action="store_true")
     ap.add_argument("--fast", action="store_true", help="shorter references and 3 realisations (a look, not the docs)")
     ap.add_argument("--jobs", type=int, default=1, help="local worker processes (default 1: this process)")
@@ -324,7 +417,8 @@ def main(argv=None):
     held = chaotic_rows(ref, n_real, systems=[s for s in ("rossler", "rossler_classic", "lorenz")
                                               if s in (systems or ts.FLOWS)], components=(1, 2), noises=(0.0,)) \
         if (systems is None or flows) else []
-    table = format_tables(rows, held, regular_rows(), transverse, with_options)
+    table = format_tables(rows, held, regular_rows(n_real), transverse, with_options,
+                          stochastic_rows(n_real, chaotic=flows) if flows else None)
     header = (f"Generated by `python benchmarks/accuracy_lyapunov.py --write-docs` "
               f"({n_real} records per row, {args.jobs} process{'es' if args.jobs > 1 else ''}, "
               f"{time.perf_counter() - t0:.0f} s).")

@@ -426,3 +426,26 @@ def test_divergence_that_stops_far_below_the_attractor_size_is_not_chaos(series)
     assert any("stop growing at" in n and "of the attractor's size" in n for n in tiny.notes)
     full = lyapunov_rosenstein(sine + lz, 0.01, fit="line")
     assert full.exponential_divergence and full.parameters["plateau_fraction"] > 0.5
+
+
+@pytest.mark.parametrize("name, seed", [("red noise, AR(1) phi = 0.999", 5), ("random walk", 15)])
+def test_a_record_of_few_mean_periods_gets_no_verdict(name, seed):
+    """Slowly correlated noise (fixed draws of ``stochastic_controls``: numpy's PCG64 and a plain
+    recursion, the same on every machine): its divergence curve rises by more than one e-fold
+    with R^2 >= 0.9 and saturates at the attractor's size, which alone gave "divergent", but the
+    record spans only 4-7 mean periods, so its neighbours come from a few passes of a drift: no
+    verdict, and the note says why. In 20 draws each, 4 red-noise records and 3 random walks
+    were "divergent" before the rule (docs/analysis.md); the chaotic records span 34 mean
+    periods and more, the shipped Lorenz record among them."""
+    x = ts.stochastic_controls(5000, seed=seed)[name]
+    r = lyapunov_rosenstein(x, 1.0)
+    assert r.divergence_rise >= 1.0 and r.r2 >= 0.9 and r.parameters["plateau_fraction"] > 0.5
+    assert r.parameters["record_periods"] < 10 and not r.exponential_divergence
+    assert any("mean periods (< 20)" in n for n in r.notes)
+
+
+def test_the_shipped_chaotic_records_span_enough_mean_periods(series):
+    """The rule above leaves the chaotic records their verdict: each spans >= 20 mean periods."""
+    for key, dt in (("lorenz_x_0", 0.01), ("rossler_classic_x", 0.1)):
+        r = lyapunov_rosenstein(series(key), dt)
+        assert r.parameters["record_periods"] >= 20 and r.exponential_divergence, key
