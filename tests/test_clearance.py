@@ -720,3 +720,23 @@ def test_fe_clearance_system_advance_is_unchanged_by_sample():
     system.set_state(s)
     system.advance(0.0005)
     assert np.array_equal(system.get_state(), s1)
+
+
+@pytest.mark.parametrize("backend", INSTALLED)
+def test_a_bearing_mass_on_a_motor_clamped_rigid_member(backend):
+    """A pin whose point a (where its bearing mass sits) is on the motor-clamped rigid crank:
+    that mass moves on the prescribed motion and enters no free coordinate's equation. Every
+    backend builds the model (exudyn raised a KeyError for the missing node before) and gives
+    the response it gives without the mass: fe and exudyn to the bit, mujoco (whose motor is a
+    stiff position servo, not a constraint: the mass changes its tracking error) to 1e-5 of the
+    response (measured 7e-7 over these 3 ms)."""
+    data = copy.deepcopy(bench_data())
+    pin = next(j for j in data["linkage"]["joints"] if j["name"] == "crank_pin")
+    pin["a"], pin["b"] = "crank.end", "rod.start"
+    data["bearings"] = {"mass_per_hinge": 0.05}
+    with_mass = backends.create(backend, validate_model(copy.deepcopy(data))).simulate(t_end=0.003)
+    pin["bearing_mass"] = 0.0
+    without = backends.create(backend, validate_model(data)).simulate(t_end=0.003)
+    gap = float(abs(with_mass.x - without.x).max())
+    scale = float(abs(without.x).max())
+    assert scale > 0 and gap <= (0.0 if backend in ("fe", "exudyn") else 1e-5 * scale), (gap, scale)

@@ -425,6 +425,9 @@ def build_system(model: RobotModel, linkage, motion, *, refine: int = 2, motor_o
                 continue                      # the block carries it
             if parse_point(_mass_point(j))[0] in sysm.rigid_bodies:
                 continue                      # folded into the rigid body
+            if parse_point(_mass_point(j))[0] in hub_of:
+                continue                      # on a motor-clamped rigid member (the hub): it moves on the
+                #                               prescribed motion and enters no free coordinate's equation
             if mass > 0:
                 # a clearance pin's bearing mass sits on its bearing side (point b), as in fe
                 n = sysm.node_of(_mass_point(j))
