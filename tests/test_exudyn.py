@@ -176,3 +176,18 @@ def test_benettin_exponent_is_the_damping_rate(exu_robot, robot):
     rate = r.log_stretch[1:].mean() / tau
     zeta_w1 = robot.damping.ratio * 2 * np.pi * 6.84
     assert -3 * zeta_w1 < rate < -0.3 * zeta_w1, rate
+
+
+def test_a_mechanism_of_rigid_members_only():
+    """The crank-rocker with every member rigid (no beam to damp, no elastic coordinate): its
+    Rayleigh damping has nothing to act on, and the run is the rigid motion, the output point's
+    elastic displacement zero to rounding. Before, building the beams' damping from an empty list
+    of flexible members raised a ValueError."""
+    import yaml
+    from flexchaos.models.loader import BUNDLED_DIR, validate_model
+    data = yaml.safe_load((BUNDLED_DIR / "crank_rocker.yaml").read_text())
+    for m in data["members"]:
+        m["rigid"] = True
+    ds = create("exudyn", validate_model(data)).simulate(t_end=0.2)
+    assert float(abs(ds.rigid_x).max()) > 0.3
+    assert float(abs(ds.x).max()) < 1e-10 and float(abs(ds.y).max()) < 1e-10

@@ -441,7 +441,7 @@ def build_system(model: RobotModel, linkage, motion, *, refine: int = 2, motor_o
             c.use_symbolic(mbs)
     mbs.Assemble()
     sysm.hooks.extend(c.commit for c in sysm.contacts)
-    if alpha > 0:
+    if alpha > 0 and sysm.beam_nodes:          # structural damping of the beams (none: nothing to damp)
         _add_mass_damping(sysm, alpha, rigid_velocity)
     return sysm
 

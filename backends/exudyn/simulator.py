@@ -180,11 +180,11 @@ class ExudynSimulator(Simulator):
         k = max(1, math.ceil(settings.dt / 0.01 - 1e-9))
         t_plan = np.arange(settings.n_steps * k + 1) * (settings.dt / k)
         motion = self.plan(settings, t=t_plan)
-        relative = self.alpha > 0 and self.relative_mass_damping
+        flex = [m.name for m in self.model.members if not m.rigid]
+        relative = self.alpha > 0 and self.relative_mass_damping and bool(flex)   # no beams: no beam damping
         rigid_velocity = None
         if relative:
             states = rigid_node_states(self.model, self.linkage, motion.linkage, self.stations)
-            flex = [m.name for m in self.model.members if not m.rigid]
             v = np.concatenate([states[m][1] for m in flex], axis=1).reshape(t_plan.size, -1)
             a = np.concatenate([states[m][2] for m in flex], axis=1).reshape(t_plan.size, -1)
             rigid_velocity = Hermite(t_plan, v, a)
