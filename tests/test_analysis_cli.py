@@ -180,7 +180,7 @@ def test_lyapunov_jacobian_option(files, capsys):
 def test_lyapunov_surrogates_option(files, capsys, series):
     """--surrogates N tests the series against IAAFT surrogates (a linear Gaussian process): on a
     chaotic flow (the shipped classic Rössler record) the null is rejected; on red noise (a fixed
-    draw of ``stochastic_controls``, p = 0.5 there, far from 5 %) it is not, and the text says the
+    draw of ``stochastic_controls``, p = 0.6 there, far from 5 %) it is not, and the text says the
     series is consistent with linear stochastic dynamics. Without the option a divergent verdict
     carries the note that divergence alone is not chaos. Fewer than 19 surrogates exit 2."""
     np.save(files / "rossler3000.npy", series("rossler_classic_x")[:3000])
