@@ -25,6 +25,10 @@ points:
 
 Verdict: "chaotic" if K >= 0.8, "regular" if K <= 0.2, "undecided" between (weak chaos, a
 transient, or too little data), "too short" or "repeats" as above.
+
+The test assumes deterministic data: noise gives K near 1 as chaos does (white noise: K = 0.998),
+so "chaotic" means irregular, and the result's notes say so; the surrogate test
+(:mod:`flexchaos.analysis.surrogates`) or a model-based exponent is what excludes noise.
 """
 
 from __future__ import annotations
@@ -181,6 +185,9 @@ def zero_one_test(series, *, dt: float | None = None, channel: str | None = None
         verdict = "undecided"
     elif k_med >= K_CHAOTIC:
         verdict = "chaotic"
+        notes.append("K near 1 says the series is irregular at this sampling; the test assumes deterministic "
+                     "data, and noise gives K near 1 too (white noise: 0.998): a surrogate test or a "
+                     "model-based exponent is what excludes noise")
     elif k_med <= K_REGULAR:
         verdict = "regular"
     else:

@@ -194,3 +194,13 @@ def test_benettin_t_align_drops_the_alignment_intervals():
     assert aligned.exponent == pytest.approx(kept.sum() / (0.05 * kept.size))
     with pytest.raises(ValueError):
         benettin_lle(ts.DampedOscillator(wn, 0.02), renorm_interval=0.05, t_total=1.0, t_align=1.0)
+
+
+def test_zero_one_on_noise_says_what_k_near_one_means():
+    """The 0-1 test assumes deterministic data: white noise (a fixed PCG64 draw) gives K near 1,
+    the verdict "chaotic" by its thresholds, and the note says that K near 1 means irregular and
+    that a surrogate test or a model-based exponent excludes noise."""
+    from flexchaos.analysis.zero_one import zero_one_test
+    r = zero_one_test(np.random.default_rng(1).standard_normal(5000))
+    assert r.K > 0.95 and r.verdict == "chaotic"
+    assert any("noise gives K near 1 too" in n for n in r.notes)
