@@ -55,12 +55,19 @@ def time_step_of(data, dt: float | None) -> float | None:
     t = getattr(data, "coords", {}).get("time") if hasattr(data, "coords") else None
     if t is None:
         return None
-    t = np.asarray(t.values, dtype=float)
+    return uniform_step(t.values, "the time coordinate is")
+
+
+def uniform_step(t, what: str = "the time values are") -> float | None:
+    """The step of uniformly spaced, increasing times (None for fewer than two); an
+    :class:`AnalysisInputError` starting with ``what`` otherwise."""
+    t = np.asarray(t, dtype=float)
     if t.size < 2:
         return None
     steps = np.diff(t)
-    if np.ptp(steps) > 1e-6 * abs(steps.mean()):
-        raise AnalysisInputError("the time coordinate is not uniformly spaced; resample or give dt")
+    if not steps.mean() > 0 or np.ptp(steps) > 1e-6 * abs(steps.mean()):
+        raise AnalysisInputError(f"{what} not uniformly spaced (steps {steps.min():.6g} to {steps.max():.6g}); "
+                                 "resample the series or give dt")
     return float(steps.mean())
 
 

@@ -109,7 +109,7 @@ def records(system: str, n_real: int, n: int | None = None) -> list[np.ndarray]:
     one trajectory of 650 time units, and their scatter was no scatter between records."""
     n = n or (500 if system in MAPS else 5000)
     if system == "logistic":
-        return [ts.logistic_series(n, x0=0.1013 + 0.0371 * s / (1 + s // 20)) for s in range(n_real)]
+        return [ts.logistic_series(n, x0=0.1013 + 0.0371 * (s % 20) + 0.0017 * (s // 20)) for s in range(n_real)]
     if system == "henon":
         return [ts.henon_series(n, x0=(0.1 + 0.02 * (s % 20), 0.1 + 0.01 * (s // 20))) for s in range(n_real)]
     fl = ts.FLOWS[system]

@@ -423,9 +423,10 @@ def build_system(model: RobotModel, linkage, motion, *, refine: int = 2, motor_o
             mass = model.hinge_mass(j)
             if j.type == "slider" and j.clearance is not None:
                 continue                      # the block carries it
-            if parse_point(_mass_point(j))[0] in sysm.rigid_bodies:
+            member = parse_point(_mass_point(j))[0]
+            if member in sysm.rigid_bodies:
                 continue                      # folded into the rigid body
-            if parse_point(_mass_point(j))[0] in hub_of:
+            if member in hub_of:
                 continue                      # on a motor-clamped rigid member (the hub): it moves on the
                 #                               prescribed motion and enters no free coordinate's equation
             if mass > 0:

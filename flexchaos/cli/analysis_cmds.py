@@ -131,14 +131,11 @@ def _lyapunov(args) -> int:
 
 def _time_step(path, time) -> float:
     """The uniform step of a series file's time values, for a command given no --dt."""
-    import numpy as np
-    if time is None or len(time) < 2:
+    from ..analysis._util import uniform_step
+    step = None if time is None else uniform_step(time, f"{path}: its time values are")
+    if step is None:
         raise InputError(f"{path}: no time coordinate or time column to take the sampling interval from; give --dt")
-    steps = np.diff(np.asarray(time, dtype=float))
-    if not steps.mean() > 0 or np.ptp(steps) > 1e-6 * abs(steps.mean()):
-        raise InputError(f"{path}: its time values are not uniformly spaced (steps {steps.min():.6g} to "
-                         f"{steps.max():.6g}); resample the series or give --dt")
-    return float(steps.mean())
+    return step
 
 
 def _zero_one(args) -> int:
