@@ -225,8 +225,9 @@ def lyapunov_rosenstein(series, dt: float | None = None, *, channels=None, delay
         ``DENOISE_EPS`` (4) noise levels of its own (maximum norm), twice. A number is the noise
         level as a fraction of the channel's standard deviation; ``"auto"`` estimates it from
         the data (:func:`flexchaos.analysis.noise.noise_level`) and applies the reduction only
-        where ``prefilter="auto"`` does not (a mean period below 15 samples: maps). Off by
-        default.
+        where ``prefilter="auto"`` does not (a mean period below 15 samples: maps). The delay
+        and the dimension, unless given, are chosen on the record before the reduction (whose
+        exact duplicates Cao's method drops). Off by default.
     jacobian : bool
         Also estimate the exponent from local linear maps (:func:`local_jacobian_lle`, Sano &
         Sawada 1985) on the same embedding: ``mle_jacobian``. Off by default.
@@ -295,6 +296,7 @@ def _divergence(x, dt, *, delay, dim, mean_period, max_steps, max_dim, distance,
         notes.append(f"prefiltered: Savitzky-Golay, order 2, {width} samples ({width * dt:g} s); "
                      f"the record is {width - 1} samples shorter")
     levels = _denoise_levels(denoise, x, p_steps)
+    x_choice = x           # the series the delay and the dimension are chosen on
     if levels is not None:
         x = _denoised(x, levels)
         notes.append("denoised: Schreiber's simple nonlinear noise reduction, noise level "
@@ -303,8 +305,15 @@ def _divergence(x, dt, *, delay, dim, mean_period, max_steps, max_dim, distance,
                      + f", eps = {DENOISE_EPS:g} noise levels, {DENOISE_PASSES} passes")
     theiler = int(math.ceil(p_steps))
     delay_acf = delay_mi = None
+    if levels is not None and (delay is None or dim is None):
+        # Schreiber's reduction maps neighbourhoods with the same members to the same mean, so
+        # 45-50 % of a noisy map record's samples become exact duplicates, which Cao's method
+        # drops (as coincident neighbours): on the reduced record it picked m from 2 to 8 and a
+        # logistic record at 1 % noise lost its verdict; on the record as given m is 4-5 and every
+        # record of the accuracy table's maps keeps its verdict (docs/analysis.md)
+        notes.append("the delay and the embedding dimension were chosen on the record before the noise reduction")
     if delay is None:
-        cols = [x] if x.ndim == 1 else [x[:, c] for c in range(n_ch)]
+        cols = [x_choice] if x_choice.ndim == 1 else [x_choice[:, c] for c in range(n_ch)]
         cands = []
         for c in cols:
             a = delay_autocorr(c)
@@ -316,7 +325,7 @@ def _divergence(x, dt, *, delay, dim, mean_period, max_steps, max_dim, distance,
     delay = int(delay)
     cao = None
     if dim is None:
-        cao = cao_dimension(x, delay, max_dim=max_dim, theiler=theiler, workers=workers)
+        cao = cao_dimension(x_choice, delay, max_dim=max_dim, theiler=theiler, workers=workers)
         dim = cao.dimension
     dim = int(dim)
 

@@ -287,10 +287,11 @@ def test_noise_level_estimate_of_the_maps(name, reference):
 @pytest.mark.parametrize("name, reference", [("logistic", math.log(2)), ("henon", ts.HENON_LLE)])
 def test_denoise_brings_5_percent_noise_on_the_maps_inside_25_percent(name, reference):
     """5 % noise on the benchmark's five records of each map: the mean is 36 % (logistic) and
-    31 % (Hénon) low without noise reduction, 14 % low and 2 % high with ``denoise="auto"``.
-    One record scatters by 22 % (logistic) and 11 % (Hénon) with it, so the mean of five by about
-    10 % and 5 %: the logistic margin is about one standard deviation of the mean, which is why
-    these are fixed data. On the clean records the estimate moves by less than 1 %."""
+    31 % (Hénon) low without noise reduction, 14 % and 5 % low with ``denoise="auto"``.
+    One record scatters by 8 % (logistic) and 7 % (Hénon) with it, so the mean of five by about
+    4 % and 3 % (22 % and 11 % for one record until 2026-12-17, when the dimension was still
+    chosen on the reduced record); these are fixed data. On the clean records the estimate moves
+    by less than 1 %."""
     recs = _noisy_map_records(name, 0.05)
     raw = [lyapunov_rosenstein(xn, 1.0).mle for _, xn in recs]
     den = [lyapunov_rosenstein(xn, 1.0, denoise="auto") for _, xn in recs]
@@ -302,6 +303,36 @@ def test_denoise_brings_5_percent_noise_on_the_maps_inside_25_percent(name, refe
     for x, _ in recs:
         a, b = lyapunov_rosenstein(x, 1.0).mle, lyapunov_rosenstein(x, 1.0, denoise="auto").mle
         assert abs(b / a - 1) < 0.01
+
+
+def _map_records(name, n_real, level):
+    """The accuracy benchmark's ``n_real`` records of a map with its noise draws (the same
+    generator, drawn in the same order): fixed data."""
+    rng = np.random.default_rng(1000 + int(level * 1000))
+    out = []
+    for s in range(n_real):
+        x = ts.logistic_series(500, x0=0.1013 + 0.0371 * s) if name == "logistic" else \
+            ts.henon_series(500, x0=(0.1 + 0.02 * s, 0.1))
+        out.append(x + level * x.std() * rng.standard_normal(x.size))
+    return out
+
+
+def test_denoise_chooses_the_embedding_on_the_record_as_given():
+    """Schreiber's reduction makes 45-50 % of a noisy map record's samples exact duplicates, and
+    Cao's method drops coincident neighbours: chosen on the reduced record, the dimension of the
+    benchmark's twenty logistic records at 1 % noise ranged from 2 to 8, and record 9 (m = 8, a fit
+    window of 2 steps, a rise of 0.87 e-folds) was "not divergent". The delay and the dimension are
+    now chosen on the record before the reduction (m = 4-5 on all twenty): every record is divergent
+    and the dimension is the one the estimator picks without ``denoise``."""
+    for k, x in enumerate(_map_records("logistic", 20, 0.01)):
+        r = lyapunov_rosenstein(x, 1.0, denoise="auto")
+        plain = lyapunov_rosenstein(x, 1.0)
+        assert (r.embedding_dimension, r.delay) == (plain.embedding_dimension, plain.delay), k
+        assert r.exponential_divergence, (k, r.notes)
+        assert any("before the noise reduction" in note for note in r.notes)
+    # given explicitly, the embedding is the caller's and no note says otherwise
+    r = lyapunov_rosenstein(x, 1.0, denoise="auto", dim=3, delay=1)
+    assert r.embedding_dimension == 3 and not any("before the noise reduction" in note for note in r.notes)
 
 
 def test_denoise_keeps_the_period_8_map_regular_and_is_off_on_flows():
