@@ -18,6 +18,21 @@ class AnalysisInputError(InputError, ValueError):
     with status 2) and a :class:`ValueError` (what library users expect)."""
 
 
+#: the largest magnitude and the smallest nonzero range the estimators take: their sums of squares
+#: overflow above, and underflow to a "constant" series below (1e300 squared is inf, 1e-300 is 0)
+MAX_MAGNITUDE, MIN_RANGE = 1e150, 1e-150
+
+
+def real_values(values, what: str = "the series") -> np.ndarray:
+    """``values`` as a float array, refusing what is not real numbers (complex, text, dates,
+    objects) instead of dropping an imaginary part or raising numpy's own error."""
+    arr = np.asarray(values)
+    if arr.dtype.kind not in "biuf":
+        kind = "complex numbers" if arr.dtype.kind == "c" else f"values of type {arr.dtype}"
+        raise AnalysisInputError(f"{what} holds {kind}; a real-valued series is needed")
+    return np.asarray(arr, dtype=float)
+
+
 def as_array(data, channels: str | Sequence[str] | None = None) -> np.ndarray:
     """Return ``data`` as a float array: 1-D (one channel) or 2-D ``(N, channels)``.
 
@@ -32,16 +47,25 @@ def as_array(data, channels: str | Sequence[str] | None = None) -> np.ndarray:
         if missing:
             raise AnalysisInputError(
                 f"channel(s) {missing} not in the Dataset; available: {sorted(map(str, data.data_vars))}")
-        cols = [np.asarray(data[c].values, dtype=float) for c in names]
+        cols = [real_values(data[c].values, f"channel {c!r}") for c in names]
         arr = cols[0] if isinstance(channels, str) else np.column_stack(cols)
     else:
-        arr = np.asarray(getattr(data, "values", data), dtype=float)
+        arr = real_values(getattr(data, "values", data))
     if arr.ndim not in (1, 2):
         raise AnalysisInputError(f"expected a 1-D series or a 2-D (N, channels) array, got shape {arr.shape}")
     bad = ~np.isfinite(arr)
     if bad.any():
         idx = int(np.argmax(bad.reshape(arr.shape[0], -1).any(axis=1)))
         raise AnalysisInputError(f"series contains {int(bad.sum())} non-finite value(s); the first at index {idx}")
+    if arr.size:
+        top = float(np.max(np.abs(arr)))
+        span = np.ptp(arr.reshape(arr.shape[0], -1), axis=0)
+        if top > MAX_MAGNITUDE or np.any((span > 0) & (span < MIN_RANGE)):
+            what = f"reach {top:.3g}" if top > MAX_MAGNITUDE else f"span only {span[span > 0].min():.3g}"
+            raise AnalysisInputError(
+                f"the series' values {what}, outside what the estimators handle (magnitudes up to "
+                f"{MAX_MAGNITUDE:g}, ranges from {MIN_RANGE:g}: their squares overflow or underflow); rescale "
+                "the series (the exponents and the 0-1 test do not depend on its scale)")
     return arr
 
 

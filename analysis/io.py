@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._util import AnalysisInputError
+from ._util import AnalysisInputError, real_values
 
 
 def read_series(path, column: str | None = None) -> tuple[np.ndarray, str, np.ndarray | None]:
@@ -31,7 +31,7 @@ def read_series(path, column: str | None = None) -> tuple[np.ndarray, str, np.nd
             raise AnalysisInputError(f"{path}: not a readable .npy file ({exc})") from None
         if arr.ndim != 1:
             raise AnalysisInputError(f"{path}: expected a 1-D array, got shape {arr.shape}")
-        values, name, time = np.asarray(arr, dtype=float), path.stem, None
+        values, name, time = real_values(arr, f"{path}"), path.stem, None
     elif suffix in (".nc", ".netcdf", ".h5"):
         values, name, time = _read_nc(path, column)
     else:
@@ -93,4 +93,4 @@ def _read_nc(path: Path, column):
     if da.ndim != 1:
         raise AnalysisInputError(f"{path}: variable {column!r} has dims {da.dims}; a 1-D series is needed")
     time = np.asarray(ds["time"].values, float) if "time" in ds.coords and da.dims == ("time",) else None
-    return np.asarray(da.values, dtype=float), column, time
+    return real_values(da.values, f"{path}: variable {column!r}"), column, time

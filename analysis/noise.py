@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ._util import AnalysisInputError
+from ._util import AnalysisInputError, as_array
 from .embedding import delay_embed
 
 #: the local linear model's neighbours per fitted coefficient (K = this * (p + 1), p = 2k inputs)
@@ -41,7 +41,7 @@ def noise_level(x, *, k: int = 2, tau: int = 1, theiler: int = 1, block: int = 4
     """Standard deviation of additive white observational noise in ``x`` (its units), from the
     error of a local linear interpolation of every sample from its ``k`` neighbours in time on
     either side (see the module docstring). About 0 on noise-free deterministic data."""
-    x = np.asarray(x, dtype=float)
+    x = as_array(x)
     if x.ndim != 1:
         raise AnalysisInputError(f"noise_level needs a 1-D series, got shape {x.shape}")
     w = _window(x, k, tau)

@@ -32,6 +32,10 @@ def files(tmp_path_factory):
     np.save(d / "nan.npy", bad)
     np.save(d / "short.npy", henon[:40])
     np.save(d / "henon2000.npy", ts.henon_series(2000))
+    np.save(d / "complex.npy", henon + 1j)
+    np.save(d / "text.npy", np.array(["a", "b"] * 300))
+    np.save(d / "huge.npy", henon * 1e200)
+    np.save(d / "tiny.npy", henon * 1e-300)
     t_uneven = t * (1 + 1e-3 * np.sin(t))
     np.savetxt(d / "uneven.csv", np.column_stack([t_uneven, henon]), delimiter=",", header="time,x", comments="")
     return d
@@ -126,6 +130,12 @@ def test_zero_one_once_per_forcing_period(tmp_path, capsys):
     (["lyapunov", "{d}/henon.npy"], "henon.npy: no time coordinate or time column"),
     (["lyapunov", "{d}/uneven.csv"], "its time values are not uniformly spaced"),
     (["zero-one", "{d}/short.npy"], "needs at least 100"),
+    # not real numbers: refused, not cast (an imaginary part dropped) or a numpy traceback
+    (["lyapunov", "{d}/complex.npy", "--dt", "1"], "complex.npy holds complex numbers"),
+    (["zero-one", "{d}/text.npy"], "text.npy holds values of type <U1"),
+    # magnitudes whose squares overflow or underflow: named, not "the series is constant"
+    (["lyapunov", "{d}/huge.npy", "--dt", "1"], "values reach 1.28e+200"),
+    (["zero-one", "{d}/tiny.npy"], "values span only"),
     (["zero-one", "{d}/henon.csv", "--column", "nope"], "available: time, x, x2"),
 ])
 def test_errors_are_clear(files, capsys, argv, message):

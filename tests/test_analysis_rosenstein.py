@@ -195,6 +195,24 @@ def test_nan_is_reported_with_position():
         lyapunov_rosenstein(x, 1.0)
 
 
+def test_what_is_not_a_real_series_of_workable_size_is_refused_by_every_estimator():
+    """Complex values were cast to their real part (numpy's ComplexWarning only), text raised
+    numpy's own ValueError, and values of 1e200 or a range of 1e-300 were called "constant" (their
+    squares overflow or underflow). The same check applies to every estimator (one as_array)."""
+    from flexchaos.analysis.noise import noise_level
+    from flexchaos.analysis.zero_one import zero_one_test
+    x = ts.henon_series(600)
+    cases = [(x + 0.5j, "complex numbers"), (np.array(["1.0"] * 600), "values of type <U3"),
+             (x * 1e200, "values reach"), (x * 1e-300, "values span only")]
+    for fn in (lambda v: lyapunov_rosenstein(v, 1.0), zero_one_test, noise_level):
+        for bad, message in cases:
+            with pytest.raises(InputError, match=message):
+                fn(bad)
+    # a legitimately scaled series is the same series: the exponent does not depend on the scale
+    a, b = lyapunov_rosenstein(x, 1.0), lyapunov_rosenstein(x * 1e100, 1.0)
+    assert b.mle == pytest.approx(a.mle, rel=1e-9) and b.exponential_divergence == a.exponential_divergence
+
+
 def test_savgol_prefilter_passes_quadratics_and_keeps_the_valid_part():
     from flexchaos.analysis.rosenstein import savgol_smooth
     t = np.arange(60.0)
