@@ -191,6 +191,18 @@ def cao_dimension(x, delay: int, *, max_dim: int = 10, threshold: float = 0.9,
         y_d = delay_embed(arr, d, delay)[:y_d1.shape[0]]
         idx, dist = nearest_neighbours(y_d, theiler, p=np.inf, workers=workers)
         ok = (idx >= 0) & (dist > 0)
+        if not (idx >= 0).any():
+            raise AnalysisInputError(
+                f"no delay vector of the {arr.shape[0]}-point series has a neighbour outside the temporal "
+                f"exclusion of {theiler} samples (dimension {d}, delay {delay}): the record is too short "
+                "for its mean period; a longer record is needed")
+        if not ok.any():
+            # every point coincides with its nearest neighbour (a series of few distinct values:
+            # a two-level or coarsely quantised signal): E(d) is undefined at this d (it was a
+            # mean of nothing, NaN with a RuntimeWarning); the ratios through it are skipped
+            e_vals.append(np.nan)
+            es_vals.append(np.nan)
+            continue
         j, jn = np.nonzero(ok)[0], idx[ok]
         d1 = np.max(np.abs(y_d1[j] - y_d1[jn]), axis=1)
         e_vals.append(np.mean(d1 / dist[ok]))
@@ -209,6 +221,11 @@ def cao_dimension(x, delay: int, *, max_dim: int = 10, threshold: float = 0.9,
     e1 = e_vals[1:] / e_vals[:-1]
     e2 = es_vals[1:] / es_vals[:-1]
     dims = np.arange(1, e1.size + 1)
-    above = np.nonzero(e1 >= threshold)[0]
+    if not np.isfinite(e1).any():
+        raise AnalysisInputError(
+            f"Cao's method found no pair of distinct neighbouring delay vectors in dimensions 1-{e_vals.size} "
+            f"(delay {delay}): the series repeats a few values exactly (a two-level or coarsely quantised "
+            "signal); give the embedding dimension")
+    above = np.nonzero(e1 >= threshold)[0]          # NaN ratios (an undefined E) are never above
     dimension = int(dims[above[0]]) if above.size else int(dims[-1])
     return CaoResult(dims, e1, e2, dimension, int(delay), float(threshold))

@@ -32,7 +32,8 @@ What this implementation adds (see docs/analysis.md):
 * A verdict, ``exponential_divergence``: True only if the fitted line rises by at least
   ``min_rise`` (one e-fold) across the window with R^2 >= ``min_r2``, the separations grow to
   at least ``MIN_PLATEAU_FRACTION`` of the attractor's size, and the record spans at least
-  ``MIN_RECORD_PERIODS`` mean periods. Regular signals give a flat or oscillating y(i) whose rise
+  ``MIN_RECORD_PERIODS`` mean periods and is stationary (its halves' mean frequencies within
+  ``MAX_FREQUENCY_DRIFT`` spectral widths: a chirp's neighbours separate linearly). Regular signals give a flat or oscillating y(i) whose rise
   is far below one e-fold; an orbit repeating to rounding or to a solver's tolerance gives a
   divergence that stops at the noise level; a record of a few mean periods of slowly correlated
   noise can rise as chaos does. Exponential divergence is not chaos by itself: linear stochastic
@@ -58,7 +59,7 @@ from scipy.spatial import cKDTree
 from ._util import AnalysisInputError, as_array, jsonable, time_step_of
 from .embedding import cao_dimension, delay_autocorr, delay_embed, delay_mutual_information, nearest_neighbours
 from .noise import noise_level, simple_noise_reduction
-from .spectrum import mean_period as _mean_period
+from .spectrum import frequency_drift, mean_period as _mean_period
 
 #: default fractions of the rise of y(i) (from y(0) to its plateau) that bound the fit window
 FIT_FRACTIONS = (0.2, 0.7)
@@ -103,6 +104,15 @@ MIN_PLATEAU_FRACTION = 1e-3
 #: rule (benchmarks/accuracy_lyapunov.py, 2026-12-17). The chaotic records of the accuracy table
 #: span 34-445 mean periods, the robot's and the clearance controls' hundreds.
 MIN_RECORD_PERIODS = 20.0
+#: the verdict: the record must be stationary, its halves' mean frequencies no more than this many
+#: spectral widths apart (:func:`flexchaos.analysis.spectrum.frequency_drift`). A sine whose
+#: frequency drifts (a chirp) is deterministic and regular, but its nearest neighbours come from
+#: times of slightly different frequency and separate linearly, and y(i) rose by 1.5 e-folds with
+#: R^2 0.96 on a sine swept from 1 to 1.3 Hz over 5000 samples: "divergent" without this rule. The
+#: drift was at most 0.29 widths on every record of the accuracy benchmark (chaotic, noisy,
+#: stochastic) and on the clearance records, 1.05 on a sweep of 5 %, 2.0 on 10 %, 4.7 on 30 %
+#: (2026-12-17)
+MAX_FREQUENCY_DRIFT = 1.0
 #: fit="auto": the models the window's curve is fitted with (see :func:`offset_fit`)
 FIT_MODELS = ("auto", "line", "offset")
 #: fit="auto" keeps the line unless the growing part of the offset model is at least this many
@@ -123,8 +133,9 @@ class LyapunovResult:
         neighbour pairs exist.
     exponential_divergence : bool
         The verdict: the fitted model rises by >= ``min_rise`` e-folds with R^2 >= ``min_r2``, the
-        separations saturate at >= ``MIN_PLATEAU_FRACTION`` of the attractor's size, and the
-        record spans >= ``MIN_RECORD_PERIODS`` mean periods (module docstring).
+        separations saturate at >= ``MIN_PLATEAU_FRACTION`` of the attractor's size, the
+        record spans >= ``MIN_RECORD_PERIODS`` mean periods, and its halves' mean frequencies are
+        within ``MAX_FREQUENCY_DRIFT`` spectral widths (module docstring).
     divergence_rise : float
         Rise of the fitted line across the window, ``slope * (i1 - i0)`` [e-folds].
     r2 : float
@@ -289,6 +300,7 @@ def _divergence(x, dt, *, delay, dim, mean_period, max_steps, max_dim, distance,
     notes = []
 
     p_steps = float(mean_period) / dt if mean_period is not None else _mean_period(x, 1.0)
+    drift = frequency_drift(x, dt)
     width = _prefilter_width(prefilter, p_steps, n)
     if width:
         x = savgol_smooth(x, width)
@@ -368,7 +380,8 @@ def _divergence(x, dt, *, delay, dim, mean_period, max_steps, max_dim, distance,
     return {"x": x, "dt": dt, "n": n, "n_ch": n_ch, "notes": tuple(notes), "p_steps": p_steps, "width": width,
             "levels": levels, "theiler": theiler, "delay_acf": delay_acf, "delay_mi": delay_mi, "delay": delay,
             "cao": cao, "dim": dim, "max_steps": max_steps, "max_dim": max_dim, "floor": floor, "scale": scale, "q": q,
-            "n_full": n_full, "curve": curve, "counts": counts, "prefilter": prefilter, "denoise": denoise}
+            "n_full": n_full, "curve": curve, "counts": counts, "prefilter": prefilter, "denoise": denoise,
+            "drift": drift}
 
 
 def _fitted(prep: dict, *, fit_range, fit_fractions, min_rise, min_r2, jacobian, fit="auto") -> LyapunovResult:
@@ -391,7 +404,10 @@ def _fitted(prep: dict, *, fit_range, fit_fractions, min_rise, min_r2, jacobian,
               "tangent_half_width": q, "smoothing_steps": None,
               "prefilter": prefilter, "prefilter_width": width, "denoise": denoise,
               "noise_level": None if levels is None else [float(v) for v in levels],
-              "fit_model": None, "plateau_fraction": None, "record_periods": None}   # None: no curve to fit
+              "fit_model": None, "plateau_fraction": None, "record_periods": None,   # None: no curve to fit
+              "frequency_drift": prep["drift"]["drift"],
+              "mean_frequency_halves": [prep["drift"]["mean_frequency_first_half"],
+                                        prep["drift"]["mean_frequency_second_half"]]}
     common = dict(delay=delay, embedding_dimension=dim, mean_period=p_steps * dt,
                   mean_period_steps=p_steps, theiler_window=theiler, n_points=n, n_channels=n_ch,
                   dt=dt, max_steps=max_steps, n_references=n_full, times=times,
@@ -460,8 +476,10 @@ def _fitted(prep: dict, *, fit_range, fit_fractions, min_rise, min_r2, jacobian,
     params["plateau_fraction"] = plateau_fraction
     periods = n / p_steps if p_steps > 0 else float("inf")
     params["record_periods"] = float(periods)
+    drift = prep["drift"]
+    stationary = drift["drift"] <= MAX_FREQUENCY_DRIFT
     verdict = bool(rise >= min_rise and r2 >= min_r2 and slope > 0 and plateau_fraction >= MIN_PLATEAU_FRACTION
-                   and periods >= MIN_RECORD_PERIODS)
+                   and periods >= MIN_RECORD_PERIODS and stationary)
     if not verdict:
         why = []
         if rise < min_rise:
@@ -476,6 +494,12 @@ def _fitted(prep: dict, *, fit_range, fit_fractions, min_rise, min_r2, jacobian,
             why.append(f"the record spans {periods:.1f} mean periods (< {MIN_RECORD_PERIODS:g}): its neighbours come "
                        "from a few passes, and a slow drift (correlated noise, a random walk) would separate them "
                        "as divergence does; a longer record is needed for a verdict")
+        if not stationary:
+            why.append(f"the record is not stationary: its mean frequency moves from "
+                       f"{drift['mean_frequency_first_half']:.4g} to {drift['mean_frequency_second_half']:.4g} Hz "
+                       f"between its halves, {drift['drift']:.2f} spectral widths (> {MAX_FREQUENCY_DRIFT:g}); a "
+                       "drifting frequency (a chirp, a transient, a changing parameter) separates neighbours "
+                       "linearly, as divergence would: analyse a stretch where it is steady")
         notes.append("no exponential divergence: " + "; ".join(why))
     mle_jac = float("nan")
     if jacobian:

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import math
+
 import numpy as np
 
 from ._util import AnalysisInputError, as_array, jsonable, time_step_of
@@ -129,6 +131,41 @@ def mean_frequency(x, dt: float = 1.0) -> float:
     if not total > 0:
         raise AnalysisInputError("the series is constant: no mean frequency")
     return float((f * power).sum() / total)
+
+
+def frequency_drift(x, dt: float = 1.0) -> dict:
+    """How far the spectrum moves between the two halves of a record: the power-weighted mean
+    frequencies of the halves (Hann window, each channel standardised, channels' power summed)
+    and their difference in units of the spectral width (the power-weighted standard deviation of
+    frequency, root mean square of the halves'). A stationary record's halves have nearly the same
+    mean frequency (within 0.3 widths on every record of the accuracy benchmark, chaotic,
+    stochastic or noisy); a chirp's or a transient's do not (a sine swept by 5 % across the record:
+    1.05 widths, by 10 %: 2.0). A half with no power (constant) gives an infinite drift."""
+    arr = as_array(x)
+    arr = arr[:, None] if arr.ndim == 1 else arr
+    h = arr.shape[0] // 2
+    moments = []
+    for part in (arr[:h], arr[h:2 * h]):
+        part = part - part.mean(axis=0)
+        sd = part.std(axis=0)
+        part = part / np.where(sd > 0, sd, 1.0)
+        power = (np.abs(np.fft.rfft(part * np.hanning(h)[:, None], axis=0)) ** 2).sum(axis=1)
+        power[0] = 0.0
+        total = power.sum()
+        if not total > 0:
+            moments.append((float("nan"), 0.0))
+            continue
+        f = np.fft.rfftfreq(h, dt)
+        m = float((f * power).sum() / total)
+        moments.append((m, float(np.sqrt(((f - m) ** 2 * power).sum() / total))))
+    (m1, s1), (m2, s2) = moments
+    width = math.sqrt(0.5 * (s1 ** 2 + s2 ** 2))
+    if not (np.isfinite(m1) and np.isfinite(m2)):
+        drift = float("inf")
+    else:
+        drift = abs(m1 - m2) / width if width > 0 else (0.0 if m1 == m2 else float("inf"))
+    return {"drift": float(drift), "mean_frequency_first_half": m1, "mean_frequency_second_half": m2,
+            "spectral_width": float(width)}
 
 
 def mean_period(x, dt: float = 1.0) -> float:

@@ -114,6 +114,59 @@ def test_regular_signals_are_not_divergent(name):
         assert r.parameters["fit_model"] is None and r.parameters["plateau_fraction"] is None
 
 
+@pytest.mark.parametrize("f1", [1.1, 1.3, 2.0, 5.0])
+def test_a_chirp_is_not_divergent_it_is_not_stationary(f1):
+    """A sine swept from 1 Hz to f1 over the record (5000 samples, dt = 0.01 s) is deterministic
+    and regular, but its neighbours come from times of slightly different frequency and separate
+    linearly: y(i) rose by 1.5 e-folds with R^2 0.96 on every one of these sweeps, and all four
+    were "divergent" until the stationarity rule. Its halves' mean frequencies are 2.0-6.7
+    spectral widths apart (the chaotic records of the accuracy benchmark: at most 0.29)."""
+    t = np.arange(5000) * DT
+    x = np.sin(2 * np.pi * (t + (f1 - 1.0) / (2 * t[-1]) * t ** 2))
+    r = lyapunov_rosenstein(x, DT)
+    assert r.divergence_rise > 1.0 and r.r2 > 0.9          # the curve alone would say divergent
+    assert r.exponential_divergence is False
+    assert r.parameters["frequency_drift"] > 1.5
+    lo, hi = r.parameters["mean_frequency_halves"]
+    assert 1.0 < lo < hi < f1
+    assert any("not stationary" in n for n in r.notes)
+
+
+def test_frequency_drift_of_stationary_records_is_small(series):
+    """The shipped chaotic records (Lorenz, the spirals, the hyperchaotic flow) and the regular
+    controls but the damped driven oscillator, whose first half holds its transient (5.5 widths),
+    drift by well under the rule's one spectral width (measured at most 0.29 on the benchmark)."""
+    from flexchaos.analysis.spectrum import frequency_drift
+    for name in ("lorenz_x_0", "lorenz_x_1", "rossler_classic_x", "sprott_jerk_x", "rossler_hyper_x"):
+        assert frequency_drift(series(name), 0.01)["drift"] < 0.5, name
+    for name, x in REGULAR.items():
+        d = frequency_drift(x, DT)["drift"]
+        assert (d > 3.0) if name == "damped driven linear oscillator" else (d < 0.1), (name, d)
+    half = np.r_[np.zeros(1000), np.sin(np.arange(1000) * 0.3)]
+    assert frequency_drift(half)["drift"] == float("inf")      # a half with no power
+
+
+def test_cao_on_few_distinct_values_is_refused_or_skips_the_undefined_dimension():
+    """A two-level signal (a square wave) has no pair of distinct neighbouring delay vectors: Cao's
+    E(d) was a mean of nothing (NaN, a RuntimeWarning) and the dimension came from NaN ratios; it is
+    refused with what to do. An 8-bit sine has no distinct neighbours in one dimension only: that
+    E(1) is skipped and the estimate runs, "not divergent", without a warning."""
+    import warnings
+    from flexchaos.analysis.embedding import cao_dimension
+    t = np.arange(5000) * DT
+    with pytest.raises(InputError, match="repeats a few values exactly"):
+        lyapunov_rosenstein(np.sign(np.sin(2 * np.pi * 1.3 * t) + 1e-9), DT)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        quantised = np.round(np.sin(2 * np.pi * 1.013 * t) * 127) / 127
+        cao = cao_dimension(quantised, 19, theiler=99)
+        assert np.isnan(cao.E1[0]) and np.isfinite(cao.E1[1:]).all()
+        r = lyapunov_rosenstein(quantised, DT)
+        assert r.exponential_divergence is False
+    with pytest.raises(InputError, match="no delay vector .* has a neighbour outside the temporal exclusion"):
+        lyapunov_rosenstein(np.sin(2 * np.pi * t / 50.0), DT)      # one period in the record
+
+
 def test_regular_signal_can_still_have_positive_slope():
     """The paper's number alone would mislead: a positive slope, but no divergence."""
     r = lyapunov_rosenstein(REGULAR["damped driven linear oscillator"], DT)
