@@ -132,6 +132,16 @@ def test_a_chirp_is_not_divergent_it_is_not_stationary(f1):
     assert any("not stationary" in n for n in r.notes)
 
 
+@pytest.mark.xfail(strict=True, reason="a known gap, measured: a sine swept by 3 % over the record drifts by "
+                   "0.64 spectral widths, inside the stationarity rule's one width, and its linear separation "
+                   "rises by 1.48 e-folds with R^2 0.97: 'divergent' (docs/analysis.md, the divergence verdict). "
+                   "Strict, so that a rule that catches it turns this red and the mark is removed.")
+def test_a_sweep_of_3_percent_is_not_divergent():
+    t = np.arange(5000) * DT
+    r = lyapunov_rosenstein(np.sin(2 * np.pi * (t + 0.03 / (2 * t[-1]) * t ** 2)), DT)
+    assert r.exponential_divergence is False
+
+
 def test_frequency_drift_of_stationary_records_is_small(series):
     """The shipped chaotic records (Lorenz, the spirals, the hyperchaotic flow) and the regular
     controls but the damped driven oscillator, whose first half holds its transient (5.5 widths),
