@@ -114,19 +114,27 @@ def dominant_peaks(freq, amp, *, n: int = 5, min_rel_height: float = 0.05, inter
     return out
 
 
+def _channel_power(arr: np.ndarray, window: np.ndarray | None = None) -> np.ndarray:
+    """The power spectrum of an (N, channels) array, every channel standardised (zero mean, unit
+    variance where it varies) and optionally windowed, summed over channels; DC set to zero."""
+    arr = arr - arr.mean(axis=0)
+    sd = arr.std(axis=0)
+    arr = arr / np.where(sd > 0, sd, 1.0)
+    if window is not None:
+        arr = arr * window[:, None]
+    power = (np.abs(np.fft.rfft(arr, axis=0)) ** 2).sum(axis=1)
+    power[0] = 0.0
+    return power
+
+
 def mean_frequency(x, dt: float = 1.0) -> float:
     """Power-weighted mean frequency ``sum f |X(f)|^2 / sum |X(f)|^2`` (DC excluded).
 
     For a 2-D ``(N, channels)`` array the channels' power spectra are summed (each channel
     standardised first)."""
     arr = as_array(x)
-    arr = arr[:, None] if arr.ndim == 1 else arr
-    arr = arr - arr.mean(axis=0)
-    sd = arr.std(axis=0)
-    arr = arr / np.where(sd > 0, sd, 1.0)
-    power = (np.abs(np.fft.rfft(arr, axis=0)) ** 2).sum(axis=1)
+    power = _channel_power(arr[:, None] if arr.ndim == 1 else arr)
     f = np.fft.rfftfreq(arr.shape[0], dt)
-    power[0] = 0.0
     total = power.sum()
     if not total > 0:
         raise AnalysisInputError("the series is constant: no mean frequency")
@@ -146,11 +154,7 @@ def frequency_drift(x, dt: float = 1.0) -> dict:
     h = arr.shape[0] // 2
     moments = []
     for part in (arr[:h], arr[h:2 * h]):
-        part = part - part.mean(axis=0)
-        sd = part.std(axis=0)
-        part = part / np.where(sd > 0, sd, 1.0)
-        power = (np.abs(np.fft.rfft(part * np.hanning(h)[:, None], axis=0)) ** 2).sum(axis=1)
-        power[0] = 0.0
+        power = _channel_power(part, np.hanning(h))
         total = power.sum()
         if not total > 0:
             moments.append((float("nan"), 0.0))
