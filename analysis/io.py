@@ -92,5 +92,15 @@ def _read_nc(path: Path, column):
     da = ds[column]
     if da.ndim != 1:
         raise AnalysisInputError(f"{path}: variable {column!r} has dims {da.dims}; a 1-D series is needed")
-    time = np.asarray(ds["time"].values, float) if "time" in ds.coords and da.dims == ("time",) else None
+    time = _seconds(ds["time"].values) if "time" in ds.coords and da.dims == ("time",) else None
     return real_values(da.values, f"{path}: variable {column!r}"), column, time
+
+
+def _seconds(t) -> np.ndarray:
+    """Time values in seconds. A CF time coordinate ("seconds since ...") is decoded by xarray to
+    datetimes (or durations), whose float value is in nanoseconds: it is taken as seconds from the
+    first sample instead."""
+    t = np.asarray(t)
+    if t.dtype.kind in "mM":
+        return (t - t[0]) / np.timedelta64(1, "s") if t.size else np.zeros(0)
+    return np.asarray(t, float)

@@ -103,6 +103,18 @@ def test_zero_one_says_too_short_instead_of_a_number(files, capsys):
     assert "at least 1000" in out
 
 
+def test_dt_from_a_cf_time_coordinate_is_in_seconds(files, tmp_path, capsys):
+    """A time coordinate with CF units ("seconds since ...") is decoded to datetimes, whose float
+    value is nanoseconds: --dt defaulted to 1e9 s. It is the step in seconds now."""
+    ds = xr.open_dataset(files / "henon.nc", engine="h5netcdf").load()
+    ds["time"].attrs["units"] = "seconds since 2000-01-01"
+    ds.to_netcdf(tmp_path / "cf.nc", engine="h5netcdf")
+    assert xr.open_dataset(tmp_path / "cf.nc", engine="h5netcdf")["time"].dtype.kind == "M"
+    a = _json(capsys, ["lyapunov", str(tmp_path / "cf.nc"), "--column", "x", "--json"])
+    b = _json(capsys, ["lyapunov", str(files / "henon.nc"), "--column", "x", "--dt", "1", "--json"])
+    assert a["dt"] == 1.0 and a["mle"] == b["mle"]
+
+
 def test_zero_one_once_per_forcing_period(tmp_path, capsys):
     t = np.arange(0, 4000.0, 0.01)
     x = np.sin(2 * np.pi * 0.25 * t) + 0.3 * np.sin(2 * np.pi * 1.1 * t)    # forced at T = 4 s
