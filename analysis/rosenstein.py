@@ -30,7 +30,9 @@ What this implementation adds (see docs/analysis.md):
   component of each separation along the local flow direction, which a flow does not stretch
   exponentially (docs/analysis.md has the measured effect).
 * A verdict, ``exponential_divergence``: True only if the fitted line rises by at least
-  ``min_rise`` (one e-fold) across the window with R^2 >= ``min_r2``, the separations grow to
+  ``min_rise`` (one e-fold) across the window with R^2 >= ``min_r2`` (judged on y(i) up to its
+  plateau: where the default horizon ends before y(i) saturates, on the curve extended until it
+  does, while the exponent stays the fit on the first horizon), the separations grow to
   at least ``MIN_PLATEAU_FRACTION`` of the attractor's size, and the record spans at least
   ``MIN_RECORD_PERIODS`` mean periods and is stationary (its halves' mean frequencies within
   ``MAX_FREQUENCY_DRIFT`` spectral widths: a chirp's neighbours separate linearly). Regular signals give a flat or oscillating y(i) whose rise
@@ -132,7 +134,9 @@ class LyapunovResult:
         Slope of the fitted line divided by dt [1/s] (the paper's number). NaN if no usable
         neighbour pairs exist.
     exponential_divergence : bool
-        The verdict: the fitted model rises by >= ``min_rise`` e-folds with R^2 >= ``min_r2``, the
+        The verdict, judged on y(i) up to its plateau (where the default horizon ends before it, on
+        the curve extended until it saturates, ``parameters["verdict_curve"]``, ``verdict_rise``):
+        the fitted model rises by >= ``min_rise`` e-folds with R^2 >= ``min_r2``, the
         separations saturate at >= ``MIN_PLATEAU_FRACTION`` of the attractor's size, the
         record spans >= ``MIN_RECORD_PERIODS`` mean periods, and its halves' mean frequencies are
         within ``MAX_FREQUENCY_DRIFT`` spectral widths (module docstring).
@@ -187,6 +191,14 @@ class LyapunovResult:
     mle_line: float = float("nan")
     parameters: dict = field(default_factory=dict)
     notes: tuple[str, ...] = ()
+
+    @property
+    def verdict_rise(self) -> float:
+        """The rise the verdict judged [e-folds]: ``divergence_rise``, or, where y(i) had not
+        reached its plateau within the default horizon, the rise on the curve extended until it
+        does (``parameters["verdict_curve"]``)."""
+        v = self.parameters.get("verdict_curve")
+        return float(v["rise"]) if v else self.divergence_rise
 
     def to_dict(self) -> dict:
         """JSON-serialisable dict (arrays as lists, NaN as None)."""
@@ -378,6 +390,7 @@ def _divergence(x, dt, *, delay, dim, mean_period, max_steps, max_dim, distance,
     curve, counts = divergence_curve(x, dim, delay, j, jn, max_steps, tangent_half_width=q)
 
     return {"x": x, "dt": dt, "n": n, "n_ch": n_ch, "notes": tuple(notes), "p_steps": p_steps, "width": width,
+            "pairs": (j, jn), "horizon_default": horizon_default, "horizon_cap": max(1, m_pts // 3), "extended": None,
             "levels": levels, "theiler": theiler, "delay_acf": delay_acf, "delay_mi": delay_mi, "delay": delay,
             "cao": cao, "dim": dim, "max_steps": max_steps, "max_dim": max_dim, "floor": floor, "scale": scale, "q": q,
             "n_full": n_full, "curve": curve, "counts": counts, "prefilter": prefilter, "denoise": denoise,
@@ -422,9 +435,86 @@ def _fitted(prep: dict, *, fit_range, fit_fractions, min_rise, min_r2, jacobian,
     if n_full < MIN_REFERENCES:
         notes.append(f"only {n_full} reference pairs span the whole horizon: the curve is noisy")
 
+    f = _fit_curve(curve, p_steps, dt, max_steps, fit_range, fit_fractions, fit)
+    ys, plateau, i0, i1, slope, rate, rise, r2, saturated = (f[k] for k in (
+        "ys", "plateau", "i0", "i1", "slope", "rate", "rise", "r2", "saturated"))
+    params["smoothing_steps"], params["fit_model"] = f["w"], f["model"]
+    if f["offset_share"] is not None:
+        params["offset_share"] = f["offset_share"]
+    notes += f["notes"]
+    # the verdict judges the curve up to its plateau: where y(i) has not reached it within the
+    # default horizon, the curve is extended (doubling, up to a third of the record) until it has
+    # (docs/analysis.md); the exponent stays the fit on the first horizon
+    judged, horizon = f, max_steps
+    if not saturated and prep["horizon_default"] and fit_range is None:
+        longest = _extended_curve(prep)
+        while not judged["saturated"] and horizon < prep["horizon_cap"]:
+            horizon = min(prep["horizon_cap"], 2 * horizon)
+            judged = _fit_curve(longest[:horizon + 1], p_steps, dt, horizon, None, fit_fractions, fit)
+        params["verdict_curve"] = {"max_steps": horizon, "fit_steps": [judged["i0"], judged["i1"]],
+                                   "fit_range": [judged["i0"] * dt, judged["i1"] * dt], "rise": judged["rise"],
+                                   "r2": judged["r2"], "fit_model": judged["model"], "plateau": judged["plateau"],
+                                   "saturated": judged["saturated"]}
+        notes.append(f"y(i) has not reached a plateau within the horizon of {max_steps} steps "
+                     f"({max_steps / p_steps:.1f} mean periods): the verdict is judged on the curve extended to "
+                     f"{horizon} steps" + (", where it saturates" if judged["saturated"] else
+                                            ", a third of the record, where it still has not (a longer record "
+                                            "would show more)")
+                     + f": rise {judged['rise']:.2f} e-folds, R^2 {judged['r2']:.3f} over "
+                     f"{judged['i0'] * dt:.4g}-{judged['i1'] * dt:.4g} s; the exponent is fitted on the first "
+                     "horizon, where the separations grow at the exponent (on a phase-coherent attractor they "
+                     "grow more slowly once they reach the band's width)")
+    elif not saturated and rise >= min_rise:
+        notes.append("y(i) has not reached a plateau within the horizon; consider a larger max_steps")
+    v_rise, v_r2, v_slope, v_plateau = judged["rise"], judged["r2"], judged["slope"], judged["plateau"]
+    plateau_fraction = float(np.exp(v_plateau) / prep["scale"]) if prep["scale"] > 0 else float("nan")
+    params["plateau_fraction"] = plateau_fraction
+    periods = n / p_steps if p_steps > 0 else float("inf")
+    params["record_periods"] = float(periods)
+    drift = prep["drift"]
+    stationary = drift["drift"] <= MAX_FREQUENCY_DRIFT
+    verdict = bool(v_rise >= min_rise and v_r2 >= min_r2 and v_slope > 0 and plateau_fraction >= MIN_PLATEAU_FRACTION
+                   and periods >= MIN_RECORD_PERIODS and stationary)
+    if not verdict:
+        why = []
+        if v_rise < min_rise:
+            why.append(f"the fitted rise is {v_rise:.2f} e-folds (< {min_rise})")
+        if v_r2 < min_r2:
+            why.append(f"R^2 = {v_r2:.2f} (< {min_r2}): no linear region")
+        if not plateau_fraction >= MIN_PLATEAU_FRACTION:
+            why.append(f"the separations stop growing at {plateau_fraction:.1e} of the attractor's size "
+                       f"(< {MIN_PLATEAU_FRACTION:g}): the divergence of rounding or solver noise on an orbit "
+                       "that repeats, not of a chaotic attractor, whose separations grow to its size")
+        if not periods >= MIN_RECORD_PERIODS:
+            why.append(f"the record spans {periods:.1f} mean periods (< {MIN_RECORD_PERIODS:g}): its neighbours come "
+                       "from a few passes, and a slow drift (correlated noise, a random walk) would separate them "
+                       "as divergence does; a longer record is needed for a verdict")
+        if not stationary:
+            why.append(f"the record is not stationary: its mean frequency moves from "
+                       f"{drift['mean_frequency_first_half']:.4g} to {drift['mean_frequency_second_half']:.4g} Hz "
+                       f"between its halves, {drift['drift']:.2f} spectral widths (> {MAX_FREQUENCY_DRIFT:g}); a "
+                       "drifting frequency (a chirp, a transient, a changing parameter) separates neighbours "
+                       "linearly, as divergence would: analyse a stretch where it is steady")
+        notes.append("no exponential divergence: " + "; ".join(why))
+    mle_jac = float("nan")
+    if jacobian:
+        step = max(1, int(round(JACOBIAN_STEP_FRACTION * p_steps)))
+        mle_jac = local_jacobian_lle(delay_embed(x, dim, delay), theiler, step) / dt
+        params["jacobian_step"] = step
+    return LyapunovResult(mle=float(rate / dt), exponential_divergence=verdict, divergence_rise=rise,
+                          r2=r2, fit_range=(i0 * dt, i1 * dt), fit_steps=(int(i0), int(i1)),
+                          plateau=plateau, saturated=saturated, notes=tuple(notes),
+                          divergence_smoothed=ys, mle_jacobian=mle_jac, mle_line=float(slope / dt), **common)
+
+
+def _fit_curve(curve, p_steps, dt, max_steps, fit_range, fit_fractions, fit) -> dict:
+    """The fit of one divergence curve y(0..max_steps): the period-averaged curve ``ys``, its
+    ``plateau``, the window ``i0``-``i1``, the line's ``slope`` and the model's ``rate`` [per step],
+    the model's ``rise`` [e-folds] and ``r2`` across the window, the ``model``, whether the curve
+    ``saturated`` within the horizon, and ``notes``."""
+    notes, share = [], None
     w = int(round(p_steps)) if p_steps >= MIN_FLOW_SAMPLES else 1
     w = max(1, min(w, max_steps // 3))
-    params["smoothing_steps"] = w
     ys = smooth_over_period(curve, w)
     good = np.isfinite(ys)
     tail = ys[(2 * max_steps) // 3:]
@@ -453,7 +543,7 @@ def _fitted(prep: dict, *, fit_range, fit_fractions, min_rise, min_r2, jacobian,
         off = offset_fit(ii, ys[ii], slope)
         if off["end_ratio"] >= OFFSET_MIN_END_RATIO or fit == "offset":
             rate, model = off["rate"], "line + offset"
-            params["offset_share"] = off["share"]
+            share = off["share"]
             # the verdict judges the model fitted: its rise across the window and its R^2
             rise = float(off["fitted"][-1] - off["fitted"][0])
             r2 = float(1.0 - (ys[ii] - off["fitted"]).var() / var) if var > 0 else 0.0
@@ -466,51 +556,23 @@ def _fitted(prep: dict, *, fit_range, fit_fractions, min_rise, min_r2, jacobian,
             notes.append(f"the divergence curve bends upward in the window, but a growing part would not "
                          f"outweigh the non-growing one by the window's end (ratio {off['end_ratio']:.2g}): "
                          "no growth to fit, the straight line is kept")
-    params["fit_model"] = model
     tail_slope = np.polyfit(np.arange(tail.size)[np.isfinite(tail)], tail[np.isfinite(tail)], 1)[0] \
         if np.isfinite(tail).sum() >= 2 else np.nan
     saturated = bool(np.isfinite(tail_slope) and abs(tail_slope) * tail.size < 0.25 * max(abs(rise), 1e-12) + 0.1)
-    if not saturated and rise >= min_rise:
-        notes.append("y(i) has not reached a plateau within the horizon; consider a larger max_steps")
-    plateau_fraction = float(np.exp(plateau) / prep["scale"]) if prep["scale"] > 0 else float("nan")
-    params["plateau_fraction"] = plateau_fraction
-    periods = n / p_steps if p_steps > 0 else float("inf")
-    params["record_periods"] = float(periods)
-    drift = prep["drift"]
-    stationary = drift["drift"] <= MAX_FREQUENCY_DRIFT
-    verdict = bool(rise >= min_rise and r2 >= min_r2 and slope > 0 and plateau_fraction >= MIN_PLATEAU_FRACTION
-                   and periods >= MIN_RECORD_PERIODS and stationary)
-    if not verdict:
-        why = []
-        if rise < min_rise:
-            why.append(f"the fitted rise is {rise:.2f} e-folds (< {min_rise})")
-        if r2 < min_r2:
-            why.append(f"R^2 = {r2:.2f} (< {min_r2}): no linear region")
-        if not plateau_fraction >= MIN_PLATEAU_FRACTION:
-            why.append(f"the separations stop growing at {plateau_fraction:.1e} of the attractor's size "
-                       f"(< {MIN_PLATEAU_FRACTION:g}): the divergence of rounding or solver noise on an orbit "
-                       "that repeats, not of a chaotic attractor, whose separations grow to its size")
-        if not periods >= MIN_RECORD_PERIODS:
-            why.append(f"the record spans {periods:.1f} mean periods (< {MIN_RECORD_PERIODS:g}): its neighbours come "
-                       "from a few passes, and a slow drift (correlated noise, a random walk) would separate them "
-                       "as divergence does; a longer record is needed for a verdict")
-        if not stationary:
-            why.append(f"the record is not stationary: its mean frequency moves from "
-                       f"{drift['mean_frequency_first_half']:.4g} to {drift['mean_frequency_second_half']:.4g} Hz "
-                       f"between its halves, {drift['drift']:.2f} spectral widths (> {MAX_FREQUENCY_DRIFT:g}); a "
-                       "drifting frequency (a chirp, a transient, a changing parameter) separates neighbours "
-                       "linearly, as divergence would: analyse a stretch where it is steady")
-        notes.append("no exponential divergence: " + "; ".join(why))
-    mle_jac = float("nan")
-    if jacobian:
-        step = max(1, int(round(JACOBIAN_STEP_FRACTION * p_steps)))
-        mle_jac = local_jacobian_lle(delay_embed(x, dim, delay), theiler, step) / dt
-        params["jacobian_step"] = step
-    return LyapunovResult(mle=float(rate / dt), exponential_divergence=verdict, divergence_rise=rise,
-                          r2=r2, fit_range=(i0 * dt, i1 * dt), fit_steps=(int(i0), int(i1)),
-                          plateau=plateau, saturated=saturated, notes=tuple(notes),
-                          divergence_smoothed=ys, mle_jacobian=mle_jac, mle_line=float(slope / dt), **common)
+    return {"ys": ys, "plateau": plateau, "i0": int(i0), "i1": int(i1), "slope": float(slope), "rate": rate,
+            "rise": rise, "r2": r2, "model": model, "saturated": saturated, "w": w, "offset_share": share,
+            "notes": notes}
 
+
+def _extended_curve(prep: dict) -> np.ndarray:
+    """The divergence curve of ``prep``'s pairs to its longest horizon, a third of the record
+    (computed once and kept in ``prep``). Its first K + 1 values are the curve to K steps, to the
+    bit: y(i) averages the pairs still inside the data at step i, whatever the horizon."""
+    if prep["extended"] is None:
+        j, jn = prep["pairs"]
+        prep["extended"] = divergence_curve(prep["x"], prep["dim"], prep["delay"], j, jn, prep["horizon_cap"],
+                                            tangent_half_width=prep["q"])[0]
+    return prep["extended"]
 
 def offset_fit(i: np.ndarray, y: np.ndarray, slope: float) -> dict:
     """The model y(i) = ln(A e^(lambda i) + B), A > 0, B >= 0, fitted by least squares to the

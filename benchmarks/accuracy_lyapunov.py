@@ -189,7 +189,7 @@ def chaotic_rows(ref: dict, n_real: int, systems=None, components=(0,), noises=N
 def _regular_one(x, step):
     r = lyapunov_rosenstein(x, step, jacobian=True)
     o = lyapunov_rosenstein(x, step, prefilter="auto", denoise="auto")
-    return r.mle, r.divergence_rise, r.exponential_divergence, r.mle_jacobian, o.divergence_rise, \
+    return r.mle, r.verdict_rise, r.exponential_divergence, r.mle_jacobian, o.verdict_rise, \
         o.exponential_divergence
 
 
@@ -229,7 +229,7 @@ def _stochastic_one(x, dt, seed):
             r = lyapunov_rosenstein(x, dt, **kw)
         except AnalysisInputError:
             return float("nan"), False, 1
-        return r.divergence_rise, r.exponential_divergence, 0
+        return r.verdict_rise, r.exponential_divergence, 0
     rise, div, ref0 = verdict()
     _, div_o, ref1 = verdict(prefilter="auto", denoise="auto")
     s = surrogate_test(x, seed=seed, **SURROGATES)
@@ -349,7 +349,7 @@ def format_tables(rows, held_out, regular, transverse=None, prefiltered=None, st
     n_draws = max(r["n"] for r in regular)
     lines += ["", "Regular controls (N = 5000, dt = 0.01; the two with noise drawn "
               f"{n_draws} times): the verdict must be false, also with "
-              "`prefilter=\"auto\", denoise=\"auto\"`.", "",
+              "`prefilter=\"auto\", denoise=\"auto\"`. The rises are those the verdict judged (`verdict_rise`).", "",
               "| signal | slope [1/s] | largest rise [e-folds] | verdict divergent | with the noise options: largest rise, "
               "verdict | local Jacobian [1/s] |", "|---|---|---|---|---|---|"]
     for r in regular:
@@ -364,7 +364,8 @@ def format_tables(rows, held_out, regular, transverse=None, prefiltered=None, st
                   f"{stochastic[0]['n']} draws each) and, for contrast, the chaotic flows' records at 5 % noise: "
                   "the divergence verdict, and the surrogate test against a linear Gaussian process "
                   f"(`surrogate_test`, IAAFT, {SURROGATES['n_surrogates']} surrogates, one-sided at "
-                  f"{SURROGATES['alpha']:.0%}: under the null about one record in 20 is rejected by chance).", "",
+                  f"{SURROGATES['alpha']:.0%}: under the null about one record in 20 is rejected by chance). The rise is "
+                  "the one the verdict judged (`verdict_rise`), without the noise options.", "",
                   "| series | largest rise [e-folds] | verdict divergent | with the noise options | "
                   "linear Gaussian null rejected |", "|---|---|---|---|---|"]
         for r in stochastic:

@@ -561,3 +561,28 @@ def test_the_shipped_chaotic_records_span_enough_mean_periods(series):
     for key, dt in (("lorenz_x_0", 0.01), ("rossler_classic_x", 0.1)):
         r = lyapunov_rosenstein(series(key), dt)
         assert r.parameters["record_periods"] >= 20 and r.exponential_divergence, key
+
+
+def test_the_verdict_is_judged_on_the_curve_up_to_its_plateau(series):
+    """The classic Rössler's y(i) grows at the exponent only until the separations reach the
+    band's width (3-6 mean periods), then by the slow drift of phase along the orbit, and the
+    default horizon (10 mean periods) ends before its plateau on all 20 records of the accuracy
+    benchmark. On its record 6 (shipped) the default window rises by 0.88 e-folds, and the verdict
+    judged there was "not divergent". It is judged on the curve up to its plateau now: extended
+    (doubling, up to a third of the record) to 1655 steps, where it saturates, the window rises by
+    1.69 e-folds with R^2 0.99 (the 20 records: 1.45-1.81, measured 2026-12-17). The exponent stays
+    the fit on the first horizon, to the bit; where the default horizon reaches the plateau
+    (Lorenz) nothing is extended."""
+    x = series("rossler_classic_x_record6")
+    r = lyapunov_rosenstein(x, 0.1)
+    v = r.parameters["verdict_curve"]
+    assert not r.saturated and r.divergence_rise < 1.0 <= 1.5 < r.verdict_rise == v["rise"]
+    assert r.exponential_divergence and v["saturated"] and v["r2"] >= 0.9 and v["max_steps"] > r.max_steps
+    assert any("the verdict is judged on the curve extended" in n for n in r.notes)
+    first = lyapunov_rosenstein(x, 0.1, max_steps=r.max_steps)     # a given horizon is not extended
+    assert "verdict_curve" not in first.parameters and not first.exponential_divergence
+    assert first.mle == r.mle and first.divergence_rise == r.divergence_rise and first.fit_steps == r.fit_steps
+    long = lyapunov_rosenstein(x, 0.1, max_steps=v["max_steps"])
+    assert long.divergence_rise == v["rise"] and list(long.fit_steps) == v["fit_steps"] and long.saturated
+    lor = lyapunov_rosenstein(series("lorenz_x_0"), 0.01)
+    assert lor.saturated and "verdict_curve" not in lor.parameters and lor.verdict_rise == lor.divergence_rise

@@ -128,7 +128,7 @@ def paper_style_rosenstein(S, responses, ros_post, t_transient: float, caches: d
             B["rosenstein_paper_style_errors"] = errors
         out[name] = ros
         B["mle_rosenstein_paper_style"] = {k: _f(ros[k].mle) if k in ros else None for k in KEYS}
-        B["rosenstein_paper_style"] = {k: {"mle": _f(r.mle), "divergence_rise": _f(r.divergence_rise),
+        B["rosenstein_paper_style"] = {k: {"mle": _f(r.mle), "divergence_rise": _f(r.verdict_rise),
                                            "exponential_divergence": bool(r.exponential_divergence), "r2": _f(r.r2),
                                            **estimable(r, _series(ds, k))} for k, r in ros.items()}
         post = ds.sel(time=slice(t_transient, None))
@@ -470,7 +470,7 @@ def rosenstein_sensitivity(ds, *, channel: str = "x", t_transient: float = 10.0,
                 rows.append(row)
                 continue
             e = estimable(r, x)
-            row.update(mle=_f(r.mle), rise=_f(r.divergence_rise), exponential_divergence=bool(r.exponential_divergence),
+            row.update(mle=_f(r.mle), rise=_f(r.verdict_rise), exponential_divergence=bool(r.exponential_divergence),
                        estimable=e["estimable"], why=e.get("why"), dim=r.embedding_dimension, delay=r.delay)
             rows.append(row)
     return rows

@@ -47,6 +47,12 @@ def build() -> dict[str, np.ndarray]:
         fl = ts.FLOWS[name]
         for s in range(1, 5):
             out[f"{name}_x_{s}"] = ts.flow_series(name, 5000, transient=fl.transient + 37.0 * s)
+    # the classic Rössler's record 6 of the accuracy benchmark (benchmarks/accuracy_lyapunov.py:
+    # disjoint stretches of one trajectory, 37 time units apart): the record whose y(i) rises by
+    # only 0.88 e-folds in the default horizon's window (tests/test_analysis_rosenstein.py)
+    fl = ts.FLOWS["rossler_classic"]
+    stride = 5000 + int(round(37.0 / fl.dt))
+    out["rossler_classic_x_record6"] = ts.flow_series("rossler_classic", 6 * stride + 5000)[6 * stride:]
     rng = np.random.default_rng(2024)
     x = out["rossler_classic_x"]
     out["rossler_classic_x_noise1"] = x + 0.01 * x.std() * rng.standard_normal(x.size)
