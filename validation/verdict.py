@@ -128,7 +128,8 @@ def paper_style_rosenstein(S, responses, ros_post, t_transient: float, caches: d
             B["rosenstein_paper_style_errors"] = errors
         out[name] = ros
         B["mle_rosenstein_paper_style"] = {k: _f(ros[k].mle) if k in ros else None for k in KEYS}
-        B["rosenstein_paper_style"] = {k: {"mle": _f(r.mle), "divergence_rise": _f(r.verdict_rise),
+        B["rosenstein_paper_style"] = {k: {"mle": _f(r.mle), "divergence_rise": _f(r.divergence_rise),
+                                           "verdict_rise": _f(r.verdict_rise),
                                            "exponential_divergence": bool(r.exponential_divergence), "r2": _f(r.r2),
                                            **estimable(r, _series(ds, k))} for k, r in ros.items()}
         post = ds.sel(time=slice(t_transient, None))
@@ -274,10 +275,11 @@ def verdicts(S) -> str:
               if r.get("mle") is not None and r["mle"] > 0] for n in names}
     ps = {n: v for n, v in ps.items() if v}
     if ps:
-        rise = max(r["divergence_rise"] for v in ps.values() for _, r in v if r.get("divergence_rise") is not None)
+        rise = max(r["verdict_rise"] for v in ps.values() for _, r in v if r.get("verdict_rise") is not None)
         flagged = [f"{n} {k}" for n, v in ps.items() for k, r in v if r.get("exponential_divergence")]
         parts.append("Positive numbers like the paper's come back from Rosenstein on the whole record with the start "
-                     f"transient kept ({', '.join(ps)}); their fitted lines rise by at most {rise:.2g} e-folds"
+                     f"transient kept ({', '.join(ps)}); where the divergence test judges them, their curves rise "
+                     f"by at most {rise:.2g} e-folds"
                      + (", less than the one e-fold an exponential divergence needs: they follow the decay of the "
                         "transient, not a divergence." if not flagged else
                         f"; {', '.join(flagged)} pass the divergence test and need a closer look."))
