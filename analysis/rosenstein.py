@@ -200,6 +200,12 @@ class LyapunovResult:
         v = self.parameters.get("verdict_curve")
         return float(v["rise"]) if v else self.divergence_rise
 
+    @property
+    def verdict_r2(self) -> float:
+        """The R^2 the verdict judged: ``r2``, or that on the extended curve (as ``verdict_rise``)."""
+        v = self.parameters.get("verdict_curve")
+        return float(v["r2"]) if v else self.r2
+
     def to_dict(self) -> dict:
         """JSON-serialisable dict (arrays as lists, NaN as None)."""
         return jsonable(asdict(self))

@@ -576,7 +576,7 @@ def test_the_verdict_is_judged_on_the_curve_up_to_its_plateau(series):
     x = series("rossler_classic_x_record6")
     r = lyapunov_rosenstein(x, 0.1)
     v = r.parameters["verdict_curve"]
-    assert not r.saturated and r.divergence_rise < 1.0 <= 1.5 < r.verdict_rise == v["rise"]
+    assert not r.saturated and r.divergence_rise < 1.0 <= 1.5 < r.verdict_rise == v["rise"] and r.verdict_r2 == v["r2"]
     assert r.exponential_divergence and v["saturated"] and v["r2"] >= 0.9 and v["max_steps"] > r.max_steps
     assert any("the verdict is judged on the curve extended" in n for n in r.notes)
     first = lyapunov_rosenstein(x, 0.1, max_steps=r.max_steps)     # a given horizon is not extended
@@ -586,3 +586,4 @@ def test_the_verdict_is_judged_on_the_curve_up_to_its_plateau(series):
     assert long.divergence_rise == v["rise"] and list(long.fit_steps) == v["fit_steps"] and long.saturated
     lor = lyapunov_rosenstein(series("lorenz_x_0"), 0.01)
     assert lor.saturated and "verdict_curve" not in lor.parameters and lor.verdict_rise == lor.divergence_rise
+    assert lor.verdict_r2 == lor.r2

@@ -226,7 +226,7 @@ def series_indicators(rec: dict, settings: Settings = Settings()) -> dict:
     try:
         L = lyapunov_rosenstein(rec["dense"], float(rec["dense_dt"]))
         out["mle_rosenstein"], out["rosenstein_divergence"] = L.mle, bool(L.exponential_divergence)
-        out["rosenstein_rise"], out["rosenstein_r2"] = L.verdict_rise, L.r2
+        out["rosenstein_rise"], out["rosenstein_r2"] = L.verdict_rise, L.verdict_r2
         out["rosenstein_notes"] = list(L.notes)
     except FlexchaosError as exc:                       # refused input (e.g. nothing but repeats)
         out["mle_rosenstein"], out["rosenstein_divergence"], out["rosenstein_notes"] = None, False, [str(exc)]
