@@ -452,7 +452,7 @@ def _fitted(prep: dict, *, fit_range, fit_fractions, min_rise, min_r2, jacobian,
     # default horizon, the curve is extended (doubling, up to a third of the record) until it has
     # (docs/analysis.md); the exponent stays the fit on the first horizon
     judged, horizon = f, max_steps
-    if not saturated and prep["horizon_default"] and fit_range is None:
+    if not saturated and prep["horizon_default"] and fit_range is None and max_steps < prep["horizon_cap"]:
         longest = _extended_curve(prep)
         while not judged["saturated"] and horizon < prep["horizon_cap"]:
             horizon = min(prep["horizon_cap"], 2 * horizon)
@@ -579,6 +579,7 @@ def _extended_curve(prep: dict) -> np.ndarray:
         prep["extended"] = divergence_curve(prep["x"], prep["dim"], prep["delay"], j, jn, prep["horizon_cap"],
                                             tangent_half_width=prep["q"])[0]
     return prep["extended"]
+
 
 def offset_fit(i: np.ndarray, y: np.ndarray, slope: float) -> dict:
     """The model y(i) = ln(A e^(lambda i) + B), A > 0, B >= 0, fitted by least squares to the

@@ -572,7 +572,7 @@ def test_the_verdict_is_judged_on_the_curve_up_to_its_plateau(series):
     (doubling, up to a third of the record) to 1655 steps, where it saturates, the window rises by
     1.69 e-folds with R^2 0.99 (the 20 records: 1.45-1.81, measured 2026-12-17). The exponent stays
     the fit on the first horizon, to the bit; where the default horizon reaches the plateau
-    (Lorenz) nothing is extended."""
+    (Lorenz), or where it is already a third of the record, nothing is extended."""
     x = series("rossler_classic_x_record6")
     r = lyapunov_rosenstein(x, 0.1)
     v = r.parameters["verdict_curve"]
@@ -584,6 +584,9 @@ def test_the_verdict_is_judged_on_the_curve_up_to_its_plateau(series):
     assert first.mle == r.mle and first.divergence_rise == r.divergence_rise and first.fit_steps == r.fit_steps
     long = lyapunov_rosenstein(x, 0.1, max_steps=v["max_steps"])
     assert long.divergence_rise == v["rise"] and list(long.fit_steps) == v["fit_steps"] and long.saturated
+    short = lyapunov_rosenstein(x[:1600], 0.1)    # the default horizon is already a third of the record
+    assert not short.saturated and "verdict_curve" not in short.parameters
+    assert not any("extended" in n for n in short.notes)
     lor = lyapunov_rosenstein(series("lorenz_x_0"), 0.01)
     assert lor.saturated and "verdict_curve" not in lor.parameters and lor.verdict_rise == lor.divergence_rise
     assert lor.verdict_r2 == lor.r2
