@@ -19,7 +19,7 @@ def main():
     ap.add_argument("--out", default=None)
     a = ap.parse_args()
     from flexchaos.backends import create
-    from flexchaos.validation.stability import map_grid, stability_map
+    from flexchaos.validation.report.sections.stability import map_grid, stability_map
     sim = create("fe", "controllable_robot")
     sim.floquet(factors=1)                      # compile
     t = time.perf_counter()

@@ -1,6 +1,6 @@
 """Benchmark: speed-up of a real CPU-bound sweep with 2 local workers over 1 (prints figures).
 
-The report's own sweep point (``validation.tasks.chaos_indicators``: an fe run of 200 s at the
+The report's own sweep point (``validation.report.tasks.chaos_indicators``: an fe run of 200 s at the
 paper's step, then Rosenstein on x, y, rz and combined) over 8 radii, through
 ``analysis.run_sweep``; medians of 2 repeats. On this 2-core VM even a trivially parallel
 pure-Python loop gets only about 1.6x from two processes, numpy/numba work about 2x."""
@@ -15,7 +15,7 @@ import time
 def main(repeats: int = 2):
     from flexchaos.analysis import run_sweep
     from flexchaos.models import load_model
-    from flexchaos.validation import tasks
+    from flexchaos.validation.report import tasks
     m = load_model()
     params = [{"model": "controllable_robot", "model_hash": m.hash, "backend": "fe", "radius": R,
                "t_end": 200.0, "t_transient": 20.0} for R in (0.02, 0.03, 0.04, 0.05, 0.06, 0.07, 0.08, 0.09)]

@@ -112,3 +112,29 @@ solver:
   newmark_beta: 0.25                     # average acceleration (unconditionally stable, no numerical damping)
   newmark_gamma: 0.5
   initial_state: rest                    # assumed: elastic coordinates start at zero, as Eq. (23) with U(0) = 0
+
+# What the model is checked against (the report turns each reference into a check per backend) and the
+# study it reproduces (its sections: figure numbers, the paper-style Rosenstein, Fig. 5's variants,
+# the assumptions table). Neither enters the model's hash: they change no computed number.
+publication:
+  citation: "Dynamic response and chaotic behavior of a controllable flexible robot (Liu et al.)"
+  rosenstein_mle: {x: 0.4036, y: 0.1910, rz: 0.1755, combined: 0.3058}   # paper, Fig. 11 (units not stated)
+references:
+  - quantity: frequency_hz
+    mode: 1
+    value: 6.84                          # paper: numerical model, Sec. 4.2
+    label: "the paper's computed 6.84 Hz"
+    source: "paper, Sec. 4.2 (its numerical model at the upright test pose)"
+    tolerance: {rel: 0.005, reason: "fe is calibrated to the paper's computed 6.84 Hz; the other backends share the sections, so they inherit the check at their own tolerance"}
+    backends:
+      exudyn: {rel: 0.025, reason: "exudyn is not calibrated itself: it shares fe's sections, so its tolerance is its tolerance against fe (2 %) plus fe's (0.5 %)"}
+      mujoco: {rel: 0.035, reason: "mujoco is not calibrated itself: it shares fe's sections, so its tolerance is its tolerance against fe (3 %) plus fe's (0.5 %)"}
+  - quantity: frequency_hz
+    mode: 1
+    value: 6.836                         # paper: hammer test, 14 points, Sec. 4.2
+    label: "the paper's measured 6.836 Hz"
+    source: "paper, Sec. 4.2 (hammer test at the upright test pose, 14 points)"
+    tolerance: {rel: 0.01, reason: "the paper's computed value differs from its hammer test by 0.11 %; 1 % allows that plus the calibration tolerance"}
+    backends:
+      exudyn: {rel: 0.03, reason: "as f1_paper_computed.exudyn, plus the paper's 0.11 % model-test difference and the calibration tolerance"}
+      mujoco: {rel: 0.04, reason: "as f1_paper_computed.mujoco, plus the paper's 0.11 % model-test difference and the calibration tolerance"}

@@ -283,11 +283,12 @@ class Linkage:
         N = t.size
         values, rates, accs = (np.asarray(a, float).reshape(N, -1) for a in (values, rates, accs))
         points, drivers = self._constraints(drive)
+        tracked = False
         if guess is None or np.ndim(guess) == 1:
             q0 = self.solve_position(values[0], drive, guess, t[0])
             Q = np.tile(q0, (N, 1))
             if N > 1 and np.ptp(values, axis=0).max() > 0.5:   # a driver moves far: continue along it
-                Q = self._continue(q0, t, values, drive)
+                Q, tracked = self._continue(q0, t, values, drive)
         else:
             Q = np.array(guess, float).reshape(N, self.nq)
         same = guess is None or np.ndim(guess) == 1       # every row starts from q0: one Jacobian
@@ -310,7 +311,9 @@ class Linkage:
                                       f"(loop-closure residual {err[k]:.3g} m)")
             _, J = self._residual_jacobian(Q, points, drivers, values)
         ang = Q[:, 2::3]
-        if N > 1 and np.max(np.abs(np.diff(ang, axis=0))) > 0.5:
+        # a coarse grid (drivers more than CONTINUATION_STEP apart) was tracked through sub-steps, so its
+        # large angle changes between samples are the motion, not a jump
+        if N > 1 and not tracked and np.max(np.abs(np.diff(ang, axis=0))) > 0.5:
             k = int(np.argmax(np.max(np.abs(np.diff(ang, axis=0)), axis=1))) + 1
             raise KinematicsError(f"the linkage jumps to another assembly mode near t = {t[k]:.4g} s "
                                   f"(refine the time grid or check the motion)")
@@ -328,7 +331,10 @@ class Linkage:
         sample on the samples at most ``CONTINUATION_STEP`` rad apart in every driver (each from
         the secant prediction of the two before), every other sample from the linear
         interpolation between its neighbours there (the batched Newton of ``solve_motion``
-        refines all rows; interpolating over 0.05 rad leaves about 1e-4 rad to correct)."""
+        refines all rows; interpolating over 0.05 rad leaves about 1e-4 rad to correct). Samples
+        further apart than that are reached through sub-steps of at most ``CONTINUATION_STEP`` (a
+        coarse grid of a fast motion stays on its assembly branch). Returns (guesses, whether
+        sub-steps were taken)."""
         N = t.size
         step = np.abs(np.diff(values, axis=0)).max(axis=1)
         cum = np.concatenate([[0.0], np.cumsum(step)])
@@ -338,6 +344,7 @@ class Linkage:
             keep = np.r_[keep, N - 1]
         Qk = np.empty((keep.size, self.nq))
         Qk[0] = q0
+        tracked = False
         for i in range(1, keep.size):
             k = keep[i]
             if i == 1:
@@ -345,11 +352,19 @@ class Linkage:
             else:
                 r = (cum[k] - cum[keep[i - 1]]) / max(cum[keep[i - 1]] - cum[keep[i - 2]], 1e-300)
                 pred = Qk[i - 1] + r * (Qk[i - 1] - Qk[i - 2])
+            j = keep[i - 1]
+            n_sub = int(np.ceil(np.abs(values[k] - values[j]).max() / CONTINUATION_STEP - 1e-12))
+            if n_sub > 1:                   # far apart: follow the branch through sub-steps
+                tracked = True
+                q = Qk[i - 1]
+                for m in range(1, n_sub):
+                    q = self.solve_position(values[j] + (values[k] - values[j]) * m / n_sub, drive, q, t[k])
+                pred = q
             Qk[i] = self.solve_position(values[k], drive, pred, t[k])
         if keep.size == N:
-            return Qk
+            return Qk, tracked
         x = np.arange(N)
-        return np.stack([np.interp(x, keep, Qk[:, j]) for j in range(self.nq)], axis=1)
+        return np.stack([np.interp(x, keep, Qk[:, j]) for j in range(self.nq)], axis=1), tracked
 
     def _check_conditioning(self, J, t, logdet=None):
         found = worst_conditioned(J, 1e10, logdet)

@@ -136,8 +136,11 @@ def _problems(exc: ValidationError) -> list[tuple[str, str]]:
 
 
 def model_hash(model: RobotModel) -> str:
-    """A stable content hash (sha256 of the canonical JSON of the validated model, 16 hex)."""
-    blob = json.dumps(model.model_dump(mode="json"), sort_keys=True, separators=(",", ":"))
+    """A stable content hash (sha256 of the canonical JSON of the validated model, 16 hex). The
+    references and the publication are left out: they change no computed number, only what it is
+    checked against (a new reference reuses the results kept for the same model)."""
+    blob = json.dumps(model.model_dump(mode="json", exclude={"references", "publication"}), sort_keys=True,
+                      separators=(",", ":"))
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 

@@ -64,7 +64,8 @@ def plan_motion(model: RobotModel, t, *, radius: float | None = None, omega: flo
     of more than PHASE_SAMPLES/4 samples (``exact=None``) therefore solve one revolution on a
     phase grid of ``PHASE_SAMPLES`` points and interpolate it periodically (cubic splines of
     the exact samples of positions, rates and accelerations); ``exact=True`` solves at every
-    time instead."""
+    time instead. A motor at constant speed is periodic in its angle ωt the same way (members that
+    turn fully gain 2π per revolution: that linear part is kept out of the spline)."""
     t = np.asarray(t, float)
     lk = linkage or Linkage(model)
     traj = model.trajectory
@@ -85,6 +86,11 @@ def plan_motion(model: RobotModel, t, *, radius: float | None = None, omega: flo
         settings = {"trajectory": "circle", "radius": traj.radius if radius is None else radius,
                     "omega": traj.omega if omega is None else omega}
         return RigidMotion(t, bodies, lk.motor_names, ang, rate, acc, jm, settings)
+    if isinstance(traj, MotorProfile) and traj.kind == "constant_speed" and \
+            (exact is False or (exact is None and t.size > PHASE_SAMPLES // 4)):
+        w = traj.omega if omega is None else float(omega)
+        if w != 0:
+            return _motor_table(model, lk).at(t, w)
     if isinstance(traj, MotorProfile):
         rest = _pose_motor_angles(model, model.test_pose.pose, lk)
         ang = np.tile(rest, (t.size, 1))
@@ -162,6 +168,55 @@ class _PhaseTable:
         settings = {"trajectory": "circle", "radius": self.radius, "omega": w,
                     "kinematics": f"phase table, {PHASE_SAMPLES} samples per revolution"}
         return RigidMotion(t, bodies, self.names, s["ma"], w * s["mr"], w * w * s["mc"], jm, settings)
+
+
+class _MotorTable:
+    """One revolution of a motor turning at constant speed (ω = 1), on a periodic phase grid: the
+    linkage's coordinates minus the whole turns each one makes per revolution, splined."""
+
+    def __init__(self, model, lk):
+        n = PHASE_SAMPLES
+        phase = np.linspace(0.0, 2 * np.pi, n + 1)
+        m1 = plan_motion(model, phase, omega=1.0, linkage=lk, exact=True)
+        self.model, self.lk, self.names = model, lk, m1.motor_names
+        L = m1.linkage
+        turns = {}
+        for key, y in (("q", L.q), ("ma", m1.motor_angle)):
+            d = y[-1] - y[0]
+            k = np.round(d / (2 * np.pi))
+            k[np.abs(d) < 1e-9] = 0.0
+            miss = float(np.abs(d - 2 * np.pi * k).max())
+            if miss > 1e-9:
+                raise KinematicsError(f"the motor's revolution does not bring the linkage back to its start pose "
+                                      f"(difference {miss:.3g})")
+            turns[key] = k
+        self.turns = turns
+        parts = dict(q=L.q - np.outer(phase, turns["q"]), qd=L.qd, qdd=L.qdd,
+                     ma=m1.motor_angle - np.outer(phase, turns["ma"]), mr=m1.motor_rate, mc=m1.motor_acc)
+        self.spline = PeriodicSpline(np.concatenate(list(parts.values()), axis=1))
+        edges = np.cumsum([0] + [v.shape[1] for v in parts.values()])
+        self.cols = {k: slice(a, b) for k, a, b in zip(parts, edges[:-1], edges[1:])}
+
+    def at(self, t, w) -> RigidMotion:
+        x = w * np.asarray(t, float)
+        Y = self.spline(x)
+        s = {k: Y[:, c] for k, c in self.cols.items()}
+        q = s["q"] + np.outer(x, self.turns["q"])
+        ma = s["ma"] + np.outer(x, self.turns["ma"])
+        bodies = LinkageMotion(self.lk, t, q, w * s["qd"], w * w * s["qdd"])
+        traj = self.model.trajectory
+        settings = {"trajectory": "motor", "motor": traj.motor, "kind": traj.kind, "omega": w,
+                    "kinematics": f"phase table, {PHASE_SAMPLES} samples per revolution"}
+        return RigidMotion(t, bodies, self.names, ma, w * s["mr"], w * w * s["mc"], None, settings)
+
+
+def _motor_table(model, lk) -> _MotorTable:
+    key = (model.hash, "motor")
+    if key not in _TABLES:
+        if len(_TABLES) > 32:
+            _TABLES.clear()
+        _TABLES[key] = _MotorTable(model, lk)
+    return _TABLES[key]
 
 
 _TABLES: dict = {}

@@ -315,6 +315,60 @@ class ReferencePose(_Base):
     note: Optional[str] = None
 
 
+class ReferenceTolerance(_Base):
+    """How close a backend's value must come to a reference: ``rel`` (|value/reference - 1|) or
+    ``abs``, with the reason that tolerance is the right one."""
+
+    rel: Optional[PositiveFloat] = None
+    abs: Optional[PositiveFloat] = None
+    reason: str = Field(min_length=1, description="why this tolerance (shown beside the check)")
+
+    @model_validator(mode="after")
+    def _one(self):
+        if (self.rel is None) == (self.abs is None):
+            raise ValueError("give exactly one of 'rel' or 'abs'")
+        return self
+
+
+#: the quantities a reference can name: what the report computes for every backend
+REFERENCE_QUANTITIES = ("frequency_hz", "damping_ratio", "rms", "largest_exponent")
+
+
+class Reference(_Base):
+    """A measured or published number the model is compared against; the report turns each into a
+    check per backend. ``frequency_hz`` / ``damping_ratio``: mode ``mode`` at the test pose;
+    ``rms``: the output point's elastic response in ``channel`` after the report's transient;
+    ``largest_exponent``: the largest Lyapunov exponent (Floquet where the motion is periodic,
+    else Benettin's)."""
+
+    quantity: Literal["frequency_hz", "damping_ratio", "rms", "largest_exponent"]
+    value: Finite
+    label: str = Field(min_length=1, description="how the check names the reference, e.g. \"the paper's computed 6.84 Hz\"")
+    source: str = Field(min_length=1, description="where the number comes from")
+    mode: Annotated[int, Field(ge=1)] = 1
+    channel: Optional[Literal["x", "y", "rz"]] = None
+    tolerance: ReferenceTolerance
+    backends: dict[Name, ReferenceTolerance] = Field(
+        default_factory=dict, description="per-backend tolerances (e.g. a backend not calibrated to this number)")
+
+    @model_validator(mode="after")
+    def _channel(self):
+        if self.quantity == "rms" and self.channel is None:
+            raise ValueError("an 'rms' reference needs a 'channel' (x, y or rz)")
+        return self
+
+
+class Publication(_Base):
+    """The published study a model reproduces: with it, the report adds the sections that belong to
+    that publication (its figure numbers, its exponents beside the computed ones, the paper-style
+    Rosenstein, Fig. 5's variants, the assumptions table)."""
+
+    citation: str = Field(min_length=1)
+    rosenstein_mle: dict[Literal["x", "y", "rz", "combined"], Finite] = Field(
+        default_factory=dict, description="the Rosenstein exponents the publication reports [1/s]")
+    note: Optional[str] = None
+
+
 class CircleTrajectory(_Base):
     """Eq. (24): X = x0 - R sin(ωt), Y = y0, Z = z0 - R cos(ωt) with p0 = start + (0, 0, R)."""
 
@@ -407,6 +461,8 @@ class RobotModel(_Base):
     trajectory: Optional[Trajectory] = None
     ik: IKSettings = IKSettings()
     solver: SolverDefaults = SolverDefaults()
+    references: list[Reference] = Field(default_factory=list, description="measured or published numbers to check")
+    publication: Optional[Publication] = None
 
     # ---------------------------------------------------------------- cross-field checks
     @model_validator(mode="after")

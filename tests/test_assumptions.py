@@ -11,7 +11,7 @@ import pytest
 
 from flexchaos.backends import create
 from flexchaos.validation import assumptions as A
-from flexchaos.validation import fig5_window as W
+from flexchaos.validation.report.sections import fig5_window as W
 
 
 # ---------------------------------------------------------------- assumptions

@@ -103,8 +103,8 @@ def test_export_bad_input(argv, expected, tmp_path, monkeypatch):
 @pytest.mark.mujoco
 def test_the_report_writes_the_engine_files_and_links_them_from_the_linkage_caption(tmp_path, fe_robot):
     mujoco = pytest.importorskip("mujoco")
-    from flexchaos.validation.page import captions
-    from flexchaos.validation.report import _exports
+    from flexchaos.validation.report.page import captions
+    from flexchaos.validation.report.sections.mechanism import exports as _exports
     (tmp_path / "figures").mkdir()
     files = _exports({"fe": fe_robot, "mujoco": create("mujoco", fe_robot.model)}, tmp_path)
     assert files == {"mujoco": "mujoco_model.xml"}                   # fe has no engine of its own

@@ -220,7 +220,7 @@ def test_cholesky_kernel():
 @pytest.fixture(scope="module")
 def frozen_decay_rate(fe_robot):
     """−ζ1·ω1 of the frozen structure, averaged over poses along the trajectory."""
-    from flexchaos.validation.tasks import modal_decay_rate
+    from flexchaos.validation.report.tasks import modal_decay_rate
     return modal_decay_rate(fe_robot)
 
 

@@ -160,7 +160,7 @@ def test_damping_scale_lowers_the_exponent_in_proportion(fe_robot):
 
 
 def test_stability_map_small_grid(tmp_path):
-    from flexchaos.validation.stability import stability_map
+    from flexchaos.validation.report.sections.stability import stability_map
     m = stability_map("controllable_robot", [0.02, 0.1], [30.0, 60.0], tmp_path / "map")
     E = np.array(m["largest_exponent"])
     assert E.shape == (2, 2) and m["n_failed"] == 0
@@ -173,7 +173,7 @@ def test_stability_map_small_grid(tmp_path):
 def test_principal_tongue_opens_at_low_damping_and_closes(fe_robot):
     """Near ω ≈ ω1 (the 2ω harmonic of the pose variation at 2ω1) at R = 0.1 m a tongue opens
     when the damping is cut to 5 %; it closes at a damping ratio between that and the model's."""
-    from flexchaos.validation.stability import tongue_closure
+    from flexchaos.validation.report.sections.stability import tongue_closure
     out = tongue_closure(fe_robot, radius=0.1, w_range=(42.0, 44.5))
     assert out["exponent_at_low_damping"] > 0 > out["exponent_at_model_damping"]
     assert 0.05 < out["closing_scale"] < 1.0

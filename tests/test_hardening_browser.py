@@ -16,6 +16,8 @@ import subprocess
 import numpy as np
 import pytest
 
+from flexchaos.models import load_model
+
 BROWSER = next((shutil.which(b) for b in ("chromium", "chromium-browser", "google-chrome") if shutil.which(b)), None)
 pytestmark = pytest.mark.skipif(BROWSER is None, reason="no chromium/chromium-browser/google-chrome on PATH "
                                                         "(apt-get install chromium; .ci/run does this when it can)")
@@ -57,7 +59,7 @@ def page(tmp_path_factory):
     """A small real report (fe, a reduced smoke preset) -> its index.html."""
     from flexchaos.validation import report as rep
     out = tmp_path_factory.mktemp("report")
-    rep.PRESETS["_browser"] = rep.Preset(
+    rep.PRESETS["_browser"] = rep.Preset.from_absolute(load_model("controllable_robot"),
         t_end=4.0, t_transient=1.0, radii=(0.05,), omegas=(1.5708,), n_poses=2, bif_freqs=(0.16,), bif_samples=1,
         benettin={"fe": {"dt": 1e-3, "t_transient": 0.5, "t_total": 1.0, "renorm_interval": 0.5},
                                            "other": {"dt": None, "t_transient": 0.5, "t_total": 1.0,

@@ -14,6 +14,8 @@ import sys
 
 import numpy as np
 import pytest
+
+from flexchaos.models import load_model
 import xarray as xr
 
 from flexchaos import backends
@@ -167,13 +169,13 @@ def test_full_disk_while_writing_the_report_keeps_data_and_sweeps(tmp_path, monk
     """The last writes (figures, summary, pages) fail: a clear error; the NetCDF data and every
     sweep point stay, and a rerun once there is room completes from them."""
     from flexchaos.validation import report as rep
-    monkeypatch.setattr(rep, "PRESETS", {**rep.PRESETS, "tiny": rep.Preset(
+    monkeypatch.setitem(rep.PRESETS, "tiny", rep.Preset.from_absolute(load_model("controllable_robot"),
         t_end=4.0, t_transient=1.0, radii=(0.05,), omegas=(1.5708,), n_poses=2, bif_freqs=(0.16,), bif_samples=1,
         benettin={"fe": {"dt": 1e-3, "t_transient": 0.5, "t_total": 1.0, "renorm_interval": 0.5},
                                            "other": {"dt": None, "t_transient": 0.5, "t_total": 1.0,
                                                      "renorm_interval": 0.5}},
-        n_surrogates=9)})
-    from flexchaos.validation import report_figures
+        n_surrogates=9))
+    from flexchaos.validation.report import figures as report_figures
     real = report_figures.write_kept
 
     def full(path, data):

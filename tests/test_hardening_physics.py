@@ -24,6 +24,7 @@ from flexchaos.analysis.sweep import FailedPoint, run_sweep
 from flexchaos.backends import unavailable_reason
 from flexchaos.cli import main
 from flexchaos.errors import SimulationError
+from flexchaos.models import load_model
 from flexchaos.models.loader import BUNDLED_DIR
 from flexchaos.results import load, save
 
@@ -178,20 +179,21 @@ def test_report_with_a_diverging_backend_reports_it_and_keeps_the_others(tmp_pat
         pytest.skip(why)
     from flexchaos.validation import report as rep
 
-    real_create = rep.create
+    from flexchaos.validation.report import pipeline
+    real_create = pipeline.create
 
     def create(name, model, **opts):
         if name == "mujoco":
             opts["divergence_bound"] = 1e-9
         return real_create(name, model, **opts)
 
-    monkeypatch.setattr(rep, "create", create)
-    monkeypatch.setattr(rep, "PRESETS", {**rep.PRESETS, "tiny": rep.Preset(
+    monkeypatch.setattr(pipeline, "create", create)
+    monkeypatch.setitem(rep.PRESETS, "tiny", rep.Preset.from_absolute(load_model("controllable_robot"),
         t_end=4.0, t_transient=1.0, radii=(0.05,), omegas=(1.5708,), n_poses=2, bif_freqs=(0.16,), bif_samples=1,
         benettin={"fe": {"dt": 1e-3, "t_transient": 0.5, "t_total": 1.0, "renorm_interval": 0.5},
                                            "other": {"dt": None, "t_transient": 0.5, "t_total": 1.0,
                                                      "renorm_interval": 0.5}},
-        n_surrogates=9)})
+        n_surrogates=9))
     S = rep.run_report("controllable_robot", backends=("fe", "mujoco"), preset="tiny", out=tmp_path)
     assert "mujoco" not in S["backends"] and "fe" in S["backends"]
     assert "the response run failed" in S["skipped"]["mujoco"] and "t = 0.01 s" in S["skipped"]["mujoco"]
@@ -209,7 +211,7 @@ def test_report_with_a_diverging_backend_reports_it_and_keeps_the_others(tmp_pat
 def test_report_with_a_diverging_sweep_point_shows_a_gap_and_the_reason(tmp_path, monkeypatch):
     from flexchaos.errors import DivergenceError
     from flexchaos.validation import report as rep
-    from flexchaos.validation import tasks
+    from flexchaos.validation.report import tasks
 
     real = tasks.chaos_indicators
 
@@ -219,12 +221,12 @@ def test_report_with_a_diverging_sweep_point_shows_a_gap_and_the_reason(tmp_path
         return real(params, seed)
 
     monkeypatch.setattr(tasks, "chaos_indicators", chaos)
-    monkeypatch.setattr(rep, "PRESETS", {**rep.PRESETS, "tiny": rep.Preset(
+    monkeypatch.setitem(rep.PRESETS, "tiny", rep.Preset.from_absolute(load_model("controllable_robot"),
         t_end=4.0, t_transient=1.0, radii=(0.05, 0.06), omegas=(1.5708,), n_poses=2, bif_freqs=(0.16,), bif_samples=1,
         benettin={"fe": {"dt": 1e-3, "t_transient": 0.5, "t_total": 1.0, "renorm_interval": 0.5},
                                            "other": {"dt": None, "t_transient": 0.5, "t_total": 1.0,
                                                      "renorm_interval": 0.5}},
-        n_surrogates=9)})
+        n_surrogates=9))
     S = rep.run_report("controllable_robot", backends=("fe",), preset="tiny", out=tmp_path)
     sw = S["backends"]["fe"]["sweeps"]
     assert sw["mle_vs_R"]["x"][1] is None and sw["mle_vs_R"]["x"][0] is not None

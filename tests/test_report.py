@@ -92,7 +92,7 @@ def test_verdict_follows_from_indicators(report):
 
 
 def test_verdict_gap_is_not_a_vote():
-    from flexchaos.validation.verdict import backend_verdict, verdicts
+    from flexchaos.validation.report.sections.verdict import backend_verdict, verdicts
     S = {"paper": {"mle_rosenstein": {}}, "backends": {
         "fe": {"floquet": {"largest_exponent": -0.86, "period": 4.0}, "mle_model": -0.863, "zero_one_K": {"x": 0.1}},
         "exudyn": {"floquet": {"error": "x", "largest_exponent": None}, "mle_model": None, "zero_one_K": {"x": 0.9}}}}
@@ -131,7 +131,7 @@ def test_estimable_flags_a_repeating_series():
     transient (as the robot's responses), has its neighbours one period later at the transient's
     size: not estimable; a noisy one has real neighbours."""
     from flexchaos.analysis import lyapunov_rosenstein
-    from flexchaos.validation.verdict import estimable
+    from flexchaos.validation.report.sections.exponents import estimable
     t = np.arange(20000) * 0.01
     x = (np.sin(2 * np.pi * 0.25 * t) + 0.3 * np.sin(2 * np.pi * 0.5 * t + 0.4)
          + 1e-6 * np.exp(-t / 30) * np.sin(2 * np.pi * 1.7 * t))
@@ -152,10 +152,18 @@ def test_sweeps_resume(report, tmp_path):
 
 
 def test_failing_check_shows_as_failing():
-    row = check("f1", "fe", 7.5, 6.84, "f1_paper_computed")
+    row = check("f1", "exudyn", 7.5, 6.84, "f1_vs_fe.exudyn")
     assert row["passed"] is False and row["value"] == 7.5
-    assert check("f1", "fe", float("nan"), 6.84, "f1_paper_computed")["passed"] is False
+    assert check("f1", "exudyn", float("nan"), 6.84, "f1_vs_fe.exudyn")["passed"] is False
     assert all(t.reason for t in TOLERANCES.values())
+    # a model's reference brings its own tolerance and reason
+    from flexchaos.models import load_model
+    from flexchaos.validation.report.references import reference_checks, tolerance_for
+    m = load_model("controllable_robot")
+    ref = m.references[0]
+    row = check("f1", "mujoco", 7.5, ref.value, tolerance_for(ref, "mujoco"))
+    assert row["passed"] is False and row["tolerance"] == 0.035 and "mujoco is not calibrated" in row["reason"]
+    assert reference_checks(m, "fe") == []                       # nothing computed: no check
 
 
 def test_unwritable_output_folder(tmp_path, capsys):
@@ -193,7 +201,7 @@ def test_changed_preset_reruns_in_the_same_folder(report, monkeypatch):
     from dataclasses import replace
     from flexchaos.validation import report as rep
     out, S = report
-    monkeypatch.setitem(rep.PRESETS, "smoke", replace(rep.PRESETS["smoke"], radii=(0.04, 0.05)))
+    monkeypatch.setitem(rep.PRESETS, "smoke", replace(rep.PRESETS["smoke"], radii=(0.8, 1.0)))    # 0.04, 0.05 m
     S2 = run_report("controllable_robot", backends=("fe",), preset="smoke", out=out)
     assert S2["backends"]["fe"]["sweeps"]["R"] == [0.04, 0.05]
     assert len(list((out / "sweeps").glob("fe_mle_R-*"))) == 2
@@ -202,7 +210,7 @@ def test_changed_preset_reruns_in_the_same_folder(report, monkeypatch):
 def test_page_top_conclusion_verdicts_then_figures_in_the_papers_order(report):
     """The page opens with the three-sentence conclusion and the per-backend verdict table, then
     the figures in the paper's order, each captioned with its data files; the details are folded."""
-    from flexchaos.validation.page import conclusion, strip_images
+    from flexchaos.validation.report.page import conclusion, strip_images
     out, S = report
     page = strip_images((out / "index.html").read_text())
     assert len(conclusion(S)) == 3
@@ -226,7 +234,7 @@ def test_page_top_conclusion_verdicts_then_figures_in_the_papers_order(report):
 def test_one_table_model_renders_markdown_and_html():
     """A table is built once and rendered both ways: the same cells, Markdown's pipes kept out of
     cells, code marks as <code>, a failed check bold in Markdown and a ``fail`` row in HTML."""
-    from flexchaos.validation.page import Para, Section, checks_table, strip_images
+    from flexchaos.validation.report.page import Para, Section, checks_table, strip_images
     S = {"checks": [{"name": "f1 vs fe", "backend": "mujoco", "value": 6.9, "reference": 6.84, "tolerance": 0.03,
                      "kind": "rel", "passed": True},
                     {"name": "RMS x | y", "backend": "`exudyn`", "value": 1.5, "reference": 1.0, "tolerance": 0.1,
@@ -267,7 +275,9 @@ def test_report_has_the_assumptions_table_and_fig5_over_a_fixed_window(report):
 
 
 def _tiny_preset(rep):
-    return rep.Preset(t_end=4.0, t_transient=1.0, radii=(0.05, 0.06), omegas=(1.5708,), n_poses=2, bif_freqs=(0.16,),
+    from flexchaos.models import load_model
+    return rep.Preset.from_absolute(load_model("controllable_robot"),
+                      t_end=4.0, t_transient=1.0, radii=(0.05, 0.06), omegas=(1.5708,), n_poses=2, bif_freqs=(0.16,),
                       bif_samples=2, n_surrogates=9,
                       benettin={k: {"dt": dt, "t_transient": 0.5, "t_total": 1.0, "renorm_interval": 0.5}
                                 for k, dt in (("fe", 1e-3), ("other", None))})
@@ -348,7 +358,7 @@ def test_a_prefetched_sweep_is_read_not_recomputed(tmp_path):
     process wrote (the same results as computing them here) and computes nothing again."""
     from flexchaos.analysis.testsystems import demo_point
     from flexchaos.analysis.sweep import run_sweep
-    from flexchaos.validation.prefetch import Prefetch
+    from flexchaos.validation.report.prefetch import Prefetch
     params = [{"r": float(r), "n": 300, "log_dir": str(tmp_path / "log")} for r in (3.6, 3.8, 4.0)]
     (tmp_path / "log").mkdir()
     pf = Prefetch([(run_sweep, (demo_point, params, tmp_path / "a"), {"jobs": 2, "seed": 3, "progress": False})], jobs=2)
@@ -367,8 +377,8 @@ def test_prefetched_backend_sweeps_in_one_pool_write_the_files_of_a_pool_per_swe
     (here in this process, as jobs=1 does)."""
     from flexchaos.analysis.sweep import run_sweep, sweep_cpu
     from flexchaos.models import load_model
-    from flexchaos.validation import tasks
-    from flexchaos.validation.prefetch import Prefetch
+    from flexchaos.validation.report import tasks
+    from flexchaos.validation.report.prefetch import Prefetch
     b = {"model": "controllable_robot", "model_hash": load_model("controllable_robot").hash, "backend": "fe"}
     sweeps = [(tasks.f1_along_trajectory, [{**b, "radius": R, "n_poses": 2} for R in (0.03, 0.05)], "f1"),
               (tasks.chaos_indicators, [{**b, "radius": R, "t_end": 12.0, "t_transient": 2.0} for R in (0.05, 0.03)], "mle")]
@@ -389,7 +399,7 @@ def test_prefetched_backend_sweeps_in_one_pool_write_the_files_of_a_pool_per_swe
 def test_a_failed_prefetch_item_is_reported_and_the_next_runs(tmp_path):
     from flexchaos.analysis.sweep import run_sweep
     from flexchaos.analysis.testsystems import demo_point
-    from flexchaos.validation.prefetch import Prefetch
+    from flexchaos.validation.report.prefetch import Prefetch
     (tmp_path / "a").mkdir()
     (tmp_path / "a" / "sweep.json").write_text('{"params": [], "seed": 99}')     # another sweep's folder
     pf = Prefetch([(run_sweep, (demo_point, [{"r": 3.9, "n": 100}], tmp_path / "a"), {"progress": False}),
@@ -403,7 +413,7 @@ def test_prefetch_stop_ends_the_background_process_and_its_workers(tmp_path):
     import time
     from flexchaos.analysis.testsystems import demo_point
     from flexchaos.analysis.sweep import run_sweep
-    from flexchaos.validation.prefetch import Prefetch
+    from flexchaos.validation.report.prefetch import Prefetch
     pf = Prefetch([(run_sweep, (demo_point, [{"r": 3.9, "n": 300}], tmp_path / "a"), {"jobs": 2, "progress": False}),
                    (time.sleep, (120,), {})], jobs=2)
     assert pf.wait(0) is None and (tmp_path / "a" / "point_00000.json").is_file()

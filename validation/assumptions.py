@@ -16,7 +16,7 @@ Floquet exponent (the exact monodromy, ``FESimulator.floquet``):
   6.84 Hz.
 
 Only fe builds the spring and mass variants (exudyn and mujoco refuse them, ``docs/assumptions.md``).
-Used by the report through :func:`for_report` and :func:`parts`."""
+The report shows it through its assumptions section (validation/report/sections/assumptions.py) and :func:`parts`."""
 
 from __future__ import annotations
 
@@ -164,7 +164,7 @@ def assumptions_table(model, *, t_end: float, t_transient: float, keys=None, rad
         with ctx(f"fe: assumptions table, {v.label}"):
             rows.append(evaluate(v, t_end=t_end, t_transient=t_transient))
             if radii is not None and v.key in STRUCTURAL:
-                from .tasks import f1_on_circle
+                from .report.tasks import f1_on_circle
                 sim = create("fe", v.model)
                 f1R.append({"key": v.key, "label": v.label,
                             "f1_mean": [float(np.mean(f1_on_circle(sim, float(R), n_poses))) for R in radii]})
@@ -174,19 +174,6 @@ def assumptions_table(model, *, t_end: float, t_transient: float, keys=None, rad
             "settings": {"backend": "fe", "t_end": t_end, "t_transient": t_transient, "dt": model.solver.dt,
                          "radius": getattr(traj, "radius", None), "omega": getattr(traj, "omega", None),
                          "variants": "all" if keys is None else list(keys)}}
-
-
-# which variants each report preset computes (the paper preset all of them)
-PRESET_VARIANTS = {"paper": None, "paper-dense": None, "quick": STRUCTURAL, "smoke": ("model",)}
-
-
-def for_report(model, preset: str, P, timer=None) -> dict:
-    """The table at a report preset ``P`` (its run length, transient, radii and poses)."""
-    keys = PRESET_VARIANTS.get(preset, ("model",))
-    T = assumptions_table(model, t_end=P.t_end, t_transient=P.t_transient, keys=keys,
-                          radii=None if preset == "smoke" else P.radii, n_poses=P.n_poses, timer=timer)
-    T["preset"] = preset
-    return T
 
 
 class _Null:
@@ -214,9 +201,11 @@ def parts(S) -> list:
                 "largest Floquet exponent (exact monodromy of the Newmark scheme, the step halved from 1e-3 s until the "
                 f"exponent moves by less than {100 * FLOQUET_RTOL:g} %). exudyn and mujoco refuse the spring and mass "
                 "variants (docs/assumptions.md).")]
-    if T.get("preset") in ("quick", "smoke"):
+    keys = s.get("variants")
+    if keys != "all" and T.get("preset"):
         out.append(_P(f"The {T['preset']} preset computes "
-                        + ("the model and the two structural variants" if T["preset"] == "quick" else "the model only")
+                        + ("the model only" if list(keys) == ["model"] else "the model and the two structural variants"
+                           if set(keys) == set(STRUCTURAL) else "the variants " + ", ".join(keys))
                         + "; `--preset paper` computes every variant (the damping ratios 0.5, 1 and 5 % too)."))
     rows = []
     for r in T["rows"]:

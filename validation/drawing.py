@@ -354,7 +354,8 @@ def _nice_factor(x: float) -> float:
 
 
 def motion_frames(sim, *, periods_before: int = 1, n_frames: int = 40):
-    """One revolution of the trajectory, after ``periods_before`` revolutions from rest, on any
+    """One period of the motion (a circle's revolution, or a motor's turn at constant speed), after
+    ``periods_before`` periods from rest, on any
     backend with ``dynamical_system().station_positions()``: a ``frames`` Dataset with the
     positions of the members' points at the common stations (``x``, ``y``) and those of the
     rigid motion (``rigid_x``, ``rigid_y``) at ``n_frames`` times (dims ``frame, station``).
@@ -364,9 +365,11 @@ def motion_frames(sim, *, periods_before: int = 1, n_frames: int = 40):
     from ..results import frames_dataset
     m = sim.model
     traj = m.trajectory
-    if not isinstance(traj, CircleTrajectory):
+    periodic = isinstance(traj, CircleTrajectory) or (
+        traj is not None and getattr(traj, "kind", None) == "constant_speed" and traj.omega != 0)
+    if not periodic:
         return None
-    T, dt = 2 * np.pi / traj.omega, m.solver.dt
+    T, dt = 2 * np.pi / abs(traj.omega), m.solver.dt
     step = max(1, round(T / n_frames / dt)) * dt             # frames on the model's time grid
     n = int(round(T / step))
     t0 = round(periods_before * T / dt) * dt

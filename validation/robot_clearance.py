@@ -553,7 +553,7 @@ def _markdown(head, rows) -> str:
 
 
 def parts(S) -> list:
-    """The map as report parts ((kind, ...) tuples, :func:`.verdict.parts_blocks`); empty without it."""
+    """The map as report parts ((kind, ...) tuples; the report's section renders them); empty without it."""
     C = S.get("clearance_map")
     if not C:
         return []
@@ -626,24 +626,17 @@ def fig_clearance_map(S, out, save, Figure):
     return [save(fig, out, "clearance_map_fe")]
 
 
-#: the report's map points per preset ((pin, clearance [m], ω [rad/s]); other presets: the boundary
-#: only): about 1.5 min of CPU for the paper's speed (the pin loaded), E near its contact-loss speed
-#: and C where it rattles; the full map is the CLI's
-REPORT_POINTS = {"paper": (("E", 1e-4, 1.5708), ("E", 1e-4, 17.0), ("C", 1e-4, 20.0))}
-REPORT_POINTS["paper-dense"] = REPORT_POINTS["paper"]
-
-
-def for_report(model, preset: str, out, *, jobs: int = 1, scheduler=None) -> dict | None:
+def for_report(model, points, out, *, jobs: int = 1, scheduler=None) -> dict | None:
     """The report's part: the boundary of the pins E and C that the model has, and fe's map on
-    ``REPORT_POINTS[preset]`` (none: the boundary only); None for a model without those pins or a
-    circle trajectory; the bundled robot changed: the boundary only."""
+    ``points`` ((pin, clearance [m], ω [rad/s]); none: the boundary only); None for a model without
+    those pins or a circle trajectory; the bundled robot changed: the boundary only."""
     from ..models.loader import load_model
     from ..models.schema import CircleTrajectory
     pins = {j.name for j in model.linkage.joints if j.type == "pin"}
     joints = [j for j in PINS if j in pins]
     if not joints or not isinstance(model.trajectory, CircleTrajectory):
         return None
-    points = [p for p in REPORT_POINTS.get(preset, ()) if p[0] in joints]
+    points = [p for p in points if p[0] in joints]
     if points and model.hash != load_model(MODEL).hash:
         points = []                  # the map's points run the bundled robot only: the boundary alone
     return clearance_map(joints, (), (), Path(out) / "sweeps" / "clearance_map", settings=PRESET, jobs=jobs,

@@ -25,18 +25,8 @@ class Tolerance:
 
 
 TOLERANCES: dict[str, Tolerance] = {
-    "f1_paper_computed": Tolerance(rel=0.005, reason="fe is calibrated to the paper's computed 6.84 Hz; the other "
-                                   "backends share the sections, so they inherit the check at their own tolerance"),
-    "f1_paper_measured": Tolerance(rel=0.01, reason="the paper's computed value differs from its hammer test by "
-                                   "0.11 %; 1 % allows that plus the calibration tolerance"),
-    "f1_paper_computed.exudyn": Tolerance(rel=0.025, reason="exudyn is not calibrated itself: it shares fe's sections, "
-                                          "so its tolerance is its tolerance against fe (2 %) plus fe's (0.5 %)"),
-    "f1_paper_computed.mujoco": Tolerance(rel=0.035, reason="mujoco is not calibrated itself: it shares fe's sections, "
-                                          "so its tolerance is its tolerance against fe (3 %) plus fe's (0.5 %)"),
-    "f1_paper_measured.exudyn": Tolerance(rel=0.03, reason="as f1_paper_computed.exudyn, plus the paper's 0.11 % "
-                                          "model-test difference and the calibration tolerance"),
-    "f1_paper_measured.mujoco": Tolerance(rel=0.04, reason="as f1_paper_computed.mujoco, plus the paper's 0.11 % "
-                                          "model-test difference and the calibration tolerance"),
+    # the published and measured numbers a model is checked against are the model's own (its
+    # ``references``, each with its tolerance and reason): models/controllable_robot.yaml has the paper's f1
     "f1_vs_fe.exudyn": Tolerance(rel=0.02, reason="geometrically exact ANCF vs the linear KED element on the same "
                                  "sections; differences from joint modelling (rigid corners, pins) stay within 2 %"),
     "f1_vs_fe.mujoco": Tolerance(rel=0.03, reason="a pseudo-rigid hinge chain converges to beam theory at second "
@@ -69,6 +59,20 @@ TOLERANCES: dict[str, Tolerance] = {
                                                    "of the output link): a chain of rigid pieces turns them exactly, "
                                                    "as exudyn's ANCF does; 5 %: three times its f1 error at the "
                                                    "default refine (1.5 %), for phase drift over the revolutions"),
+    # the report's cross-backend agreement table (validation/report/sections/agreement.py): every quantity of
+    # every pair of backends; a pair without fe gets the sum of the two backends' tolerances against fe
+    "damping_ratio_vs_fe.exudyn": Tolerance(rel=0.02, reason="modes() reports the model's Rayleigh ratio at the "
+                                            "backend's own frequency; zeta(w) = alpha/2w + beta w/2 moves by at most "
+                                            "the relative frequency difference, so the frequency tolerance bounds it"),
+    "damping_ratio_vs_fe.mujoco": Tolerance(rel=0.03, reason="as damping_ratio_vs_fe.exudyn, with mujoco's "
+                                            "frequency tolerance"),
+    "benettin_vs_fe.exudyn": Tolerance(rel=0.05, reason="Benettin's two-trajectory estimate of the same least-damped "
+                                       "rate as fe's (a smooth model: the largest Floquet exponent); 5 % as for the "
+                                       "Floquet exponents, the preset's averaging time included"),
+    "benettin_vs_fe.mujoco": Tolerance(rel=0.05, reason="as benettin_vs_fe.exudyn"),
+    "peak_vs_fe.exudyn": Tolerance(rel=0.10, reason="the largest elastic excursion of the output point over the run: "
+                                   "the same start transient and quasi-static sag as the RMS, so the RMS's tolerance"),
+    "peak_vs_fe.mujoco": Tolerance(rel=0.15, reason="as peak_vs_fe.exudyn, with mujoco's RMS tolerance"),
     "model_lle_vs_modal_decay.fe": Tolerance(rel=0.02, reason="for Eq. (23), linear in U, nearby trajectories "
                                              "converge at the least-damped modal rate −ζ1ω1 (dt = 1e-3 s)"),
     "benettin_vs_floquet.fe": Tolerance(rel=0.01, reason="Eq. (23) is linear and T-periodic: Benettin's two-trajectory "
@@ -139,9 +143,11 @@ def tolerance(name: str) -> Tolerance:
     return TOLERANCES[name]
 
 
-def check(name: str, backend: str, value: float, reference: float, key: str | None = None) -> dict:
-    """One row of the checks table: {name, backend, value, reference, tolerance, passed, reason}."""
-    tol = TOLERANCES[key or name]
+def check(name: str, backend: str, value: float, reference: float, key: "str | Tolerance | None" = None) -> dict:
+    """One row of the checks table: {name, backend, value, reference, tolerance, passed, reason}.
+    ``key``: the tolerance table's entry (default ``name``), or a :class:`Tolerance` (a model's
+    reference brings its own)."""
+    tol = key if isinstance(key, Tolerance) else TOLERANCES[key or name]
     ok = bool(tol.passed(value, reference)) if value == value else False   # NaN never passes
     return {"name": name, "backend": backend, "value": float(value), "reference": float(reference),
             "tolerance": tol.value, "kind": "rel" if tol.rel is not None else "abs", "passed": ok,

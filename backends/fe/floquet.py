@@ -27,6 +27,12 @@ from . import kernels
 MAX_DT = 1e-3
 
 
+def default_dt(sim) -> float:
+    """The Floquet step when none is given: the model's own dt, at most MAX_DT (a model whose
+    dynamics needs a finer step than MAX_DT, e.g. a fast crank, gets that step here too)."""
+    return min(float(sim.model.solver.dt), MAX_DT)
+
+
 def period_steps(period: float, dt: float | None = None, steps: int | None = None,
                  max_dt: float = MAX_DT) -> int:
     """Steps per period: ``steps`` if given, else the fewest with T/k ≤ ``dt`` (default MAX_DT);
@@ -64,7 +70,7 @@ def monodromy(sim, *, radius=None, omega=None, dt=None, steps=None, max_dt: floa
     if not (math.isfinite(w) and w > 0):
         raise FlexchaosError(f"fe floquet: needs a circle trajectory with omega > 0 (got omega = {omega})")
     T = 2 * math.pi / w
-    k = period_steps(T, dt, steps, max_dt)
+    k = period_steps(T, default_dt(sim) if dt is None else dt, steps, max_dt)
     settings = sim.run_settings(radius=radius, omega=w, t_end=T, dt=T / k, method="newmark")
     _, phi, _, acc = sim.prepare(settings)
     if phi.shape[0] != k + 1:
@@ -138,7 +144,7 @@ def largest_exponent(sim, *, radius=None, omega=None, dt=None, n_dirs: int | Non
     if not (math.isfinite(w) and w > 0):
         raise FlexchaosError(f"fe floquet: needs a circle trajectory with omega > 0 (got omega = {omega})")
     T = 2 * math.pi / w
-    k = period_steps(T, dt)
+    k = period_steps(T, default_dt(sim) if dt is None else dt)
     h = T / k
     if n_dirs is None:
         n_dirs = 2 if T >= LONG_PERIOD else 4

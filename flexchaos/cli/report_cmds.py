@@ -21,7 +21,13 @@ def register(sub):
     p = sub.add_parser("report", help="run the backends on a model and write the validation report")
     add_model_arg(p)
     p.add_argument("--backends", default="fe,exudyn,mujoco", help="comma-separated (default: all; missing ones are skipped)")
-    p.add_argument("--preset", default="quick", help="quick (the default, minutes) | paper (every backend on the figures' grids, about 9.5 min on 2 idle cores with --jobs 2) | paper-dense (the denser sweeps: hours with exudyn and mujoco) | smoke (a tiny run of every part, for the tests: its runs are too short for the exponents to converge, so the checks on them fail: 23 of 26 passed on 2026-12-17)")
+    p.add_argument("--preset", default="quick",
+                   help="how much work, in the units of the model's own motion (its run length, radius, speed): "
+                        "quick (the default: one model run per backend, minutes) | paper (five runs, every backend "
+                        "on the sweep grids; the paper's robot: about 9.5 min on 2 idle cores with --jobs 2) | "
+                        "paper-dense (denser sweeps: hours with exudyn and mujoco) | smoke (a fifth of a run of "
+                        "every part, for the tests: too short for the exponents to converge, so checks on them "
+                        "may fail)")
     p.add_argument("--out", default="out/report", help="output folder (default out/report)")
     p.add_argument("--jobs", type=int, default=1, help="local worker processes for the sweeps (default 1)")
     p.add_argument("--scheduler", help="dask scheduler address (tcp://...) for the sweeps")

@@ -13,7 +13,8 @@ move with R and ω, computed here against the mean over whole revolutions (fe):
   holds no whole number of revolutions, and their size grows with R and ω.
 
 T_w is the model's run length (``trajectory.t_end``, 40 s: ten revolutions at the paper's ω).
-Used by the report through :func:`fig5_window`, :func:`parts` and :func:`fig_fig5_window`."""
+The report's section (:data:`SECTION`) applies to a model that reproduces a publication and moves
+along a circle."""
 
 from __future__ import annotations
 
@@ -21,7 +22,10 @@ import math
 
 import numpy as np
 
-from . import tasks
+from .. import tasks
+from ..document import Heading, Para, Table
+from ..figures import figure_class, save as save_figure
+from ..section import Caption, ReportSection
 
 CHANNEL = "y"            # the wrist's largest elastic response (transverse to the forearm)
 BAND_HZ = 1.0            # the peak is searched within f1 ± this
@@ -158,25 +162,25 @@ def shape(x, v, unit="Hz", xname="R", xunit="m") -> str:
     return f"moves between {v.min():.4f} and {v.max():.4f} {unit}, {v[0]:.4f} → {v[-1]:.4f} {unit}"
 
 
-def parts(S) -> list:
-    """The comparison as report parts (empty without it)."""
+def blocks(S) -> list:
+    """The comparison as page blocks (empty without it)."""
     F = S.get("fig5_window")
     if not F:
         return []
     a, b = F["vs_R"], F["vs_omega"]
     fixed = [f"{w:g}" for w, n in zip(F["omegas"], b["revolutions"]) if abs(n - round(n)) > 1e-3]
-    out = [("heading", "Fig. 5 over a fixed time window (fe)"),
-           ("para", f"f1 over the fixed window t in [0, {F['t_window']:g}] s (the model's run), against the mean over "
+    out = [Heading("Fig. 5 over a fixed time window (fe)"),
+           Para(f"f1 over the fixed window t in [0, {F['t_window']:g}] s (the model's run), against the mean over "
                     f"whole revolutions. The window holds {a['revolutions']:.4g} revolutions at the paper's ω and no whole number "
                 f"at ω = {', '.join(fixed) or '—'} rad/s. FFT peak: the plain FFT of the wrist's elastic {F['channel']} "
                 f"(transient kept, bins {F['bin_hz']:.3g} Hz), refined by a parabola.")]
     keys = (("whole_revolutions", "whole revolutions [Hz]"), ("window_mean", "window mean [Hz]"),
             ("fft_peak", "FFT peak [Hz]"))
-    out.append(("table", ["f1 reading"] + [f"R = {r:g} m" for r in F["radii"]],
-                [[lab] + [f"{x:.4f}" for x in a[k]] for k, lab in keys]))
-    out.append(("table", ["f1 reading"] + [f"ω = {w:g} rad/s" for w in F["omegas"]],
-                [[lab] + [f"{x:.4f}" for x in b[k]] for k, lab in keys]))
-    out.append(("para", reading(F, S.get("assumptions"))))
+    out.append(Table(["f1 reading"] + [f"R = {r:g} m" for r in F["radii"]],
+                     [[lab] + [f"{x:.4f}" for x in a[k]] for k, lab in keys]))
+    out.append(Table(["f1 reading"] + [f"ω = {w:g} rad/s" for w in F["omegas"]],
+                     [[lab] + [f"{x:.4f}" for x in b[k]] for k, lab in keys]))
+    out.append(Para(reading(F, S.get("assumptions"))))
     return out
 
 
@@ -247,11 +251,11 @@ def reading(F, assumptions=None) -> str:
     return " ".join(txt)
 
 
-def fig_fig5_window(S, out, save, Figure):
+def figure(S, out):
     F = S.get("fig5_window")
     if not F:
         return []
-    fig = Figure(figsize=(11, 3.8), layout="constrained")
+    fig = figure_class()(figsize=(11, 3.8), layout="constrained")
     ax = fig.subplots(1, 2)
     for a, (key, x, lab) in zip(ax, (("vs_R", F["radii"], "R [m]"), ("vs_omega", F["omegas"], "ω [rad/s]"))):
         d = F[key]
@@ -267,5 +271,30 @@ def fig_fig5_window(S, out, save, Figure):
     ax[0].set_title("Fig. 5a: whole revolutions vs a fixed window")
     ax[1].set_title("Fig. 5b: whole revolutions vs a fixed window")
     ax[0].legend(fontsize=7)
-    return [save(fig, out, "fig5_window_fe")]
+    return [save_figure(fig, out, "fig5_window_fe")]
+
+
+class Fig5Window(ReportSection):
+    name = "fig5_window"
+    captions = (Caption(
+        "fig5_window_", 42, "Fig. 5 (computed, fixed window)", "f1 from whole revolutions against a fixed window ({b})",
+        "f1 against R (left) and ω (right): the frozen-pose mean over whole revolutions, over the fixed window of the "
+        "model's run (40 s from the circle's start), the FFT peak near f1 of the wrist response over that window, and "
+        "(left) the window of a fraction of revolutions that makes f1 fall fastest with R. Look for: which reading, "
+        "if any, falls with R and ω as the paper's f1 does.", "summary"),)
+
+    def applies(self, ctx):
+        return ctx.publication is not None and ctx.circle and "fe" in ctx.sims
+
+    def compute(self, ctx):
+        P = ctx.plan
+        with ctx.timer("fe: Fig. 5 over a fixed window"):
+            fig5_window(ctx.S, ctx.sims["fe"], P.radii, P.omegas, P.n_poses)
+        ctx.figs["fig5_window"] = figure(ctx.S, ctx.out)
+
+    def blocks(self, S):
+        return blocks(S)
+
+
+SECTION = Fig5Window()
 

@@ -35,7 +35,7 @@ def _run_items(items, jobs, done):
                 os.killpg(0, signal.SIGKILL)
     import threading
     threading.Thread(target=orphaned, daemon=True).start()
-    from ..analysis.sweep import shared_pool
+    from ...analysis.sweep import shared_pool
     with shared_pool(jobs):  # one pool of workers for all items: their start-up is paid once
         for k, (fn, args, kwargs) in enumerate(items):
             try:

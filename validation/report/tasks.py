@@ -9,26 +9,43 @@ import functools
 
 import numpy as np
 
-from ..errors import FlexchaosError
+from ...errors import FlexchaosError
 
 
 @functools.lru_cache(maxsize=8)
 def simulator(backend: str, model: str, model_hash: str):
-    from ..backends import create
-    from ..models import load_model
+    from ...backends import create
+    from ...models import load_model
     m = load_model(model)
     if m.hash != model_hash:
         raise FlexchaosError(f"model {model!r} changed during the sweep (hash {m.hash}, expected {model_hash})")
     return create(backend, m)
 
 
+#: samples per revolution on which the poses of one revolution are solved (a linkage followed on a
+#: coarser grid can jump between its assembly modes between two samples)
+POSE_GRID = 256
+
+
+def period_poses(sim, n_poses: int, radius=None) -> list:
+    """``n_poses`` frozen poses spread evenly along one period of the motion (phases 2πk/n from its
+    start): DH angles for a serial chain, motor angles [deg] otherwise."""
+    from ...models.motion import plan_motion
+    n = int(n_poses)
+    if sim.model.serial is not None:
+        rm = plan_motion(sim.model, np.linspace(0, 2 * np.pi, n, endpoint=False), radius=radius, omega=1.0, exact=True)
+        return [list(rm.joints.theta[k, :5]) for k in range(n)]
+    sub = max(1, -(-POSE_GRID // n))
+    rm = plan_motion(sim.model, np.linspace(0, 2 * np.pi, n * sub, endpoint=False), radius=radius, omega=1.0,
+                     exact=True)
+    return [{m: float(np.degrees(rm.motor_angle[k * sub, i])) for i, m in enumerate(rm.motor_names)}
+            for k in range(n)]
+
+
 def f1_on_circle(sim, radius, n_poses: int) -> list:
     """f1 of ``sim`` at ``n_poses`` frozen poses spread evenly along one revolution (phases 2πk/n
-    from the circle's start)."""
-    from ..models.motion import plan_motion
-    n = int(n_poses)
-    rm = plan_motion(sim.model, np.linspace(0, 2 * np.pi, n, endpoint=False), radius=radius, omega=1.0, exact=True)
-    return [float(sim.modes(list(rm.joints.theta[k, :5]), n=1).frequency_hz[0]) for k in range(n)]
+    from the circle's start; one period of any periodic motion)."""
+    return [float(sim.modes(p, n=1).frequency_hz[0]) for p in period_poses(sim, n_poses, radius)]
 
 
 def f1_along_trajectory(params, seed):
@@ -40,11 +57,13 @@ def f1_along_trajectory(params, seed):
 
 def chaos_indicators(params, seed):
     """Rosenstein MLE on x, y, rz and combined after the transient (the shared indicator loop), plus RMS."""
-    from ..analysis.indicators import brief, rosenstein_sets
+    from ...analysis.indicators import brief, rosenstein_sets
     sim = simulator(params["backend"], params["model"], params["model_hash"])
     ds = sim.simulate(radius=params.get("radius"), omega=params.get("omega"), t_end=params["t_end"],
                       dt=params.get("dt"))
     ds = ds.sel(time=slice(params.get("t_transient", 0.0), None))
+    if params.get("stride", 1) > 1:          # an oversampled record (see sections.exponents.record_stride)
+        ds = ds.isel(time=slice(None, None, int(params["stride"])))
     out = {key: brief(r) for key, r in rosenstein_sets(ds)[0].items()}
     out["rms"] = {v: float(np.sqrt(np.mean(ds[v].values ** 2))) for v in ("x", "y", "rz")}
     return out
@@ -54,7 +73,7 @@ def bifurcation_point(params, seed):
     """Stroboscopic (once per trajectory period) samples of x, y, rz at one excitation frequency:
     ``transient_periods`` whole periods (kept in the record, dropped by whoever draws them), then
     ``samples`` periods."""
-    from ..analysis import stroboscopic
+    from ...analysis import stroboscopic
     sim = simulator(params["backend"], params["model"], params["model_hash"])
     f = float(params["frequency_hz"])
     k0 = int(params["transient_periods"])
@@ -68,11 +87,9 @@ def modal_decay_rate(sim, n_poses: int = 8) -> float:
     """−ζ1·ω1 of the frozen structure, averaged over poses spread evenly along one revolution:
     the rate at which nearby trajectories of a linear model converge (the model-based exponent's
     reference)."""
-    from ..models.motion import plan_motion
-    rm = plan_motion(sim.model, np.linspace(0, 2 * np.pi, n_poses, endpoint=False), omega=1.0, exact=True)
     rates = []
-    for k in range(rm.t.size):
-        md = sim.modes(list(rm.joints.theta[k, :5]), n=1)
+    for p in period_poses(sim, n_poses):
+        md = sim.modes(p, n=1)
         rates.append(-float(md.damping_ratio[0]) * 2 * np.pi * float(md.frequency_hz[0]))
     return float(np.mean(rates))
 
@@ -80,7 +97,7 @@ def modal_decay_rate(sim, n_poses: int = 8) -> float:
 def floquet_row(params, seed):
     """fe's largest Floquet exponent along one radius for a list of ω (one R per task: the
     rigid-motion phase table is built once per radius and worker)."""
-    from ..backends.fe.floquet import largest_exponent
+    from ...backends.fe.floquet import largest_exponent
     sim = simulator("fe", params["model"], params["model_hash"])
     out = [largest_exponent(sim, radius=params["radius"], omega=float(w),
                             damping_scale=params.get("damping_scale", 1.0)) for w in params["omegas"]]

@@ -6,11 +6,10 @@ file(s) it was drawn from. Below, folded (``<details>``): the indicators in full
 numbers, the mode-shape MAC table, the checks and the provenance.
 
 This module renders what the report computed (the summary ``S``) and computes nothing: the
-verdict comes from :mod:`.verdict` (``S["verdict"]``; a backend's own in
-``S["backends"][name]["verdict"]`` with its ``class`` and ``sentence``). Every table, paragraph
-and folded section is built once as a small document model (:class:`Table`, :class:`Para`,
-:class:`Heading`, :class:`Items`, :class:`Section`) and rendered twice, as Markdown (report.md)
-and as HTML (index.html)."""
+verdict comes from the verdict section (``S["verdict"]``; a backend's own in
+``S["backends"][name]["verdict"]`` with its ``class`` and ``sentence``), every other block and
+caption from its section (:mod:`.sections`). Every table, paragraph and folded section is one of
+:mod:`.document`'s models, rendered twice, as Markdown (report.md) and as HTML (index.html)."""
 
 from __future__ import annotations
 
@@ -18,203 +17,34 @@ import base64
 import html
 import json
 import re
-from dataclasses import dataclass, field
 from pathlib import Path
 
+from .document import Items, Para, Section, Strong, Table, blocks_html, blocks_markdown, details_block
 
-# ---------------------------------------------------------------------------- the document model
-@dataclass(frozen=True)
-class Strong:
-    """Emphasised cell text (Markdown ``**…**``, HTML ``<b>``)."""
-    text: str
-
-
-def _cell_md(c) -> str:
-    if isinstance(c, Strong):
-        return f"**{_cell_md(c.text)}**"
-    return str(c).replace("|", "/")
-
-
-def _inline_html(text) -> str:
-    """Escaped text with Markdown's ``code`` marks as <code>."""
-    return re.sub(r"`([^`]*)`", r"<code>\1</code>", html.escape(str(text)))
-
-
-def _cell_html(c) -> str:
-    if isinstance(c, Strong):
-        return f"<b>{_cell_html(c.text)}</b>"
-    return _inline_html(c)
-
-
-@dataclass(frozen=True)
-class Table:
-    """A table: header, rows of cells (str or :class:`Strong`), optional HTML row classes and id."""
-    head: list
-    rows: list
-    row_classes: list | None = None
-    id: str | None = None
-
-    def markdown(self) -> list[str]:
-        return (["| " + " | ".join(self.head) + " |", "|" + "---|" * len(self.head)]
-                + ["| " + " | ".join(_cell_md(c) for c in r) + " |" for r in self.rows])
-
-    def html(self) -> str:
-        ident = f' id="{self.id}"' if self.id else ""
-        classes = self.row_classes or [None] * len(self.rows)
-        return (f"<table{ident}><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in self.head) + "</tr>"
-                + "".join((f"<tr class={k}>" if k else "<tr>") + "".join(f"<td>{_cell_html(c)}</td>" for c in r)
-                          + "</tr>" for r, k in zip(self.rows, classes)) + "</table>")
-
-
-@dataclass(frozen=True)
-class Para:
-    """A paragraph (Markdown's ``code`` marks become <code> in HTML)."""
-    text: str
-    id: str | None = None
-    cls: str | None = None
-
-    def markdown(self) -> list[str]:
-        return [self.text]
-
-    def html(self) -> str:
-        attrs = (f' id="{self.id}"' if self.id else "") + (f" class={self.cls}" if self.cls else "")
-        return f"<p{attrs}>{_inline_html(self.text)}</p>"
-
-
-@dataclass(frozen=True)
-class Heading:
-    text: str
-    level: int = 2
-
-    def markdown(self) -> list[str]:
-        return ["#" * self.level + " " + self.text]
-
-    def html(self) -> str:
-        return f"<h{self.level}>{html.escape(self.text)}</h{self.level}>"
-
-
-@dataclass(frozen=True)
-class Items:
-    """A bulleted list."""
-    items: list
-
-    def markdown(self) -> list[str]:
-        return [f"- {i}" for i in self.items]
-
-    def html(self) -> str:
-        return "<ul>" + "".join(f"<li>{_inline_html(i)}</li>" for i in self.items) + "</ul>"
-
-
-def blocks_markdown(blocks) -> list[str]:
-    """Markdown lines of blocks, each after a blank line."""
-    out = []
-    for b in blocks:
-        out += ["", *b.markdown()]
-    return out
-
-
-def blocks_html(blocks) -> str:
-    return "".join(b.html() for b in blocks)
-
-
-@dataclass(frozen=True)
-class Section:
-    """A folded section of the details: ``### title`` in Markdown, ``<details>`` in HTML (with
-    ``summary`` as its label when given)."""
-    title: str
-    blocks: list = field(default_factory=list)
-    summary: str | None = None
-    open: bool = False
-
-    def markdown(self) -> list[str]:
-        return [f"### {self.title}", *blocks_markdown(self.blocks)]
-
-    def html(self) -> str:
-        return details_block(self.summary or self.title, blocks_html(self.blocks), open_=self.open)
 
 # ---------------------------------------------------------------------------- figures and captions
-#: figure file stems (prefixes; the longest match wins) in the paper's order: (prefix, label,
-#: title, what it shows and what to look for, data-file kind). ``{b}`` is the backend in the stem.
-FIGURES = [
-    ("linkage", "Figs. 1-2", "The linkage the model describes",
-     "The mechanism at the test pose and at the start of the trajectory, to scale: members labelled with their "
-     "lengths and coloured by rigid body, joints by type, the DH frames of the serial description over it and the "
-     "wrist's circle. Look for: the last DH frame on the tool point (the serial and closed-chain readings agree), "
-     "both loops assembled as parallelograms, the circle within reach.", "model"),
-    ("modes", "Fig. 4 (Sec. 4.2)", "Mode shapes at the test pose",
-     "The first four mode shapes of every backend over the undeformed linkage (grey), with their frequencies; the "
-     "shapes are interpolated to common stations, each backend with its own element. Look for: the backends' "
-     "curves on top of each other (MAC values in the details) and which member carries each mode.", "modes"),
-    ("motion", "(not in the paper)", "The motion along the circle",
-     "One revolution after one from rest, every backend side by side: the rigid linkage in grey, the deformed one "
-     "with the elastic displacement magnified by the factor in the picture, and the wrist's trail. Look for: the "
-     "deflection is mostly the sag under gravity, changing slowly with the pose; the backends move alike.", "frames"),
-    ("fig5_f1", "Fig. 5", "First natural frequency along the trajectory",
-     "f1 at frozen poses over one revolution (mean and range) against the radius R (left) and the speed ω (right). "
-     "Look for: whether f1 falls with R as the paper reports; no dependence on ω, since frozen poses do not move.", "sweep:f1_R"),
-    ("fig5_computed_", "Fig. 5 (computed)", "f1 of the moving structure ({b})",
-     "f1 against R (left) and ω (right) three ways: the frozen-pose mean over the circle, the Floquet frequency of "
-     "the leading mode (the frequency the moving structure rings at, phase tracked through the period) and the same "
-     "with geometric stiffness from gravity and the inertial axial loads. Look for: how far the motion moves f1 "
-     "from the frozen poses, and the direction of the trend with R against the paper's.", "summary"),
-    ("fig5_window_", "Fig. 5 (computed, fixed window)", "f1 from whole revolutions against a fixed window ({b})",
-     "f1 against R (left) and ω (right): the frozen-pose mean over whole revolutions, over the fixed window of the "
-     "model's run (40 s from the circle's start), the FFT peak near f1 of the wrist response over that window, and "
-     "(left) the window of a fraction of revolutions that makes f1 fall fastest with R. Look for: which reading, "
-     "if any, falls with R and ω as the paper's f1 does.", "summary"),
-    ("response_x", "Fig. 6", "Wrist response in x",
-     "Elastic displacement, velocity and acceleration of the wrist tip in x relative to the rigid motion, and the "
-     "displacement's amplitude spectrum. Look for: the start transient decaying within seconds, then a periodic "
-     "response locked to the trajectory's period; spectral lines at its harmonics and near f1.", "response"),
-    ("response_y", "Fig. 7", "Wrist response in y",
-     "As Fig. 6 for the plane's y (global Z). Look for: the gravity sag as the mean, varying with the pose.",
-     "response"),
-    ("response_rz", "Fig. 8", "Wrist response about z",
-     "As Fig. 6 for the rotation about the plane normal.", "response"),
-    ("phase_", "Figs. 9-10", "Phase portraits and Poincaré maps ({b})",
-     "Phase portraits after the transient (top) and Poincaré points (bottom: velocity-zero crossings, and once per "
-     "trajectory period in red). Look for: a closed curve and a few repeating once-per-period points (periodic "
-     "motion) rather than a filled band and a cloud (chaos).", "response"),
-    ("divergence_paper_style_", "Fig. 11 (paper style)", "Rosenstein on the whole record ({b})",
-     "The divergence curves as the paper computes them (the start transient kept) with the fitted lines. Look for: "
-     "how little the fitted lines rise (in e-folds) — a slope is not a divergence.", "response"),
-    ("divergence_", "Fig. 11", "Rosenstein divergence curves ({b})",
-     "Mean log distance of initially nearest neighbours against time, after the transient, with the fitted line and "
-     "window. Look for: a straight rise of at least one e-fold (exponential divergence); a flat or saturating curve "
-     "makes the slope meaningless.", "response"),
-    ("fig12_bifurcation_", "Fig. 12", "Bifurcation diagram ({b})",
-     "Once-per-period samples of the wrist response after the transient against the excitation frequency. Look for: "
-     "one point per frequency is period-1 motion; spreading points would be bifurcations or chaos.", "sweep:bifurcation"),
-    ("fig13_", "Fig. 13", "Largest Lyapunov exponent against the radius",
-     "Rosenstein slopes per channel against R (stars: exponential divergence found). Look for: whether any positive "
-     "value comes with a star; without one it is not evidence of chaos.", "sweep:mle_R"),
-    ("fig14_", "Fig. 14", "Largest Lyapunov exponent against the speed",
-     "As Fig. 13 against the trajectory's angular velocity ω.", "sweep:mle_w"),
-    ("clearance_map_", "(not in the paper)", "The robot with a clearance joint ({b})",
-     "Left: the smallest and largest reaction of the ideal pins E and C over a revolution against ω, from the rigid "
-     "motion (dashed: ω*, where it passes through zero). Right: fe with a clearance on the pin, Benettin's largest "
-     "exponent per (ω, clearance) point, marker by verdict, size by the time in free flight. Look for: the pins "
-     "loaded at the paper's speed; contact loss and any positive exponent only where the load nears zero.", "summary"),
-    ("stability_map_", "(not in the paper)", "Stability map ({b})",
-     "Largest Floquet exponent of the linear periodic system over radius and speed. Look for: negative everywhere "
-     "except in the parametric-resonance tongues.", "sweep:stability"),
-]
+def _captions():
+    from .sections import SECTIONS
+    return sorted((c for s in SECTIONS for c in s.captions), key=lambda c: c.rank)
 
 
-def figure_entry(stem: str):
-    """(label, title, text, kind, backend) of a figure by its file stem; a generic entry for a
-    figure this table does not know (every figure gets a caption)."""
+def figure_entry(stem: str, paper: bool = True):
+    """(label, title, text, kind, backend) of a figure by its file stem (the sections' captions; the
+    longest prefix wins); a generic entry for a figure no section knows (every figure gets a
+    caption). ``paper``: the model reproduces the publication (its figure labels and wording)."""
     best = None
-    for prefix, label, title, text, kind in FIGURES:
-        if stem.startswith(prefix) and (best is None or len(prefix) > len(best[0])):
-            best = (prefix, label, title, text, kind)
+    for c in _captions():
+        if stem.startswith(c.prefix) and (best is None or len(c.prefix) > len(best.prefix)):
+            best = c
     if best is None:
         return "", stem.replace("_", " "), "Drawn by the report from the data in summary.json.", "summary", None
-    prefix, label, title, text, kind = best
-    backend = stem[len(prefix):] or None
+    backend = stem[len(best.prefix):] or None
     if backend and backend.startswith(("mle_", "R", "w")):       # fig13_mle_R, fig14_mle_w: no backend
         backend = None
-    return label, title.format(b=backend or "all backends"), text, kind, backend
+    title = best.title if paper or best.generic_title is None else best.generic_title
+    text = best.text if paper or best.generic_text is None else best.generic_text
+    label = best.paper_label if paper else ""
+    return label, title.format(b=backend or "all backends"), text, best.kind, backend
 
 
 def data_files(out: Path, kind: str, backend, backends) -> list[str]:
@@ -233,14 +63,13 @@ def data_files(out: Path, kind: str, backend, backends) -> list[str]:
 
 
 def _ordered(figs) -> list[Path]:
-    """All figure paths in the paper's order (unknown ones last, in the report's order)."""
+    """All figure paths by their captions' ranks (the paper's order; unknown ones last, in the report's order)."""
     paths = [Path(p) for ps in figs.values() for p in ps]
-    rank = {prefix: i for i, (prefix, *_) in enumerate(FIGURES)}
+    caps = _captions()
 
     def key(p):
-        stem = p.stem
-        hits = [pre for pre in rank if stem.startswith(pre)]
-        return rank[max(hits, key=len)] if hits else len(FIGURES)
+        hits = [c for c in caps if p.stem.startswith(c.prefix)]
+        return max(hits, key=lambda c: len(c.prefix)).rank if hits else 10 ** 6
     return sorted(paths, key=key)          # stable: backends keep the report's order within a figure
 
 
@@ -249,7 +78,7 @@ def captions(S, figs, out: Path):
     out = Path(out)
     rows = []
     for p in _ordered(figs):
-        label, title, text, kind, backend = figure_entry(p.stem)
+        label, title, text, kind, backend = figure_entry(p.stem, paper="paper" in S)
         files = data_files(out, kind, backend, S["backends"])
         if kind == "frames" and S.get("animation"):
             a = S["animation"]
@@ -280,8 +109,10 @@ def conclusion(S) -> list[str]:
         others = [f"{n}'s" + (" f1 differs" if i == 0 else "") + f" by {_pct(B[n]['f1_test_pose_hz'], f)}"
                   for i, n in enumerate(x for x in names if x != "fe")]
         macs = [min(d["diagonal"]) for pair, d in (S.get("mode_mac") or {}).items() if pair.startswith("fe vs ")]
-        s = (f"At the test pose fe gives f1 = {f:.3f} Hz (the paper: {S['paper']['f1_computed_hz']} Hz computed, "
-             f"{S['paper']['f1_measured_hz']} Hz measured)")
+        s = f"At the test pose fe gives f1 = {f:.3f} Hz"
+        if S.get("paper", {}).get("f1_computed_hz"):
+            s += (f" (the paper: {S['paper']['f1_computed_hz']} Hz computed, "
+                  f"{S['paper']['f1_measured_hz']} Hz measured)")
         if others:
             s += "; " + ", ".join(others)
         if macs:
@@ -290,7 +121,9 @@ def conclusion(S) -> list[str]:
     else:
         out.append("At the test pose f1 is " + ", ".join(f"{B[n]['f1_test_pose_hz']:.3f} Hz on {n}" for n in names) + ".")
     classes = {n: (B[n].get("verdict") or {}).get("class") for n in names if isinstance(B[n].get("verdict"), dict)}
-    if classes:
+    if classes and all(c == "no motion" for c in classes.values()):
+        out.append("The model defines no trajectory, so the report compares frequencies and mode shapes only.")
+    elif classes:
         out.append("Verdict per backend: " + ", ".join(f"{n} {c or 'undecided'}" for n, c in classes.items())
                    + " (the table below gives each one's reasoning).")
     else:
@@ -308,6 +141,11 @@ def conclusion(S) -> list[str]:
     if failed:
         s += "; failing: " + "; ".join(f"{c['name']} on {c['backend']}" for c in failed[:3]) + \
              (f" and {len(failed) - 3} more" if len(failed) > 3 else "")
+    if not S.get("references", True):
+        s += " (the model declares no references: these are the cross-backend checks only)"
+    A = S.get("agreement")
+    if A:
+        s += f"; {A['n_passed']} of {A['n_checked']} cross-backend comparisons within their tolerance"
     if S.get("skipped"):
         s += f"; not run: {', '.join(S['skipped'])}"
     out.append(s + ".")
@@ -332,7 +170,8 @@ def verdict_rows(S):
                                                       else " (no divergence)"))
         mine = [c for c in S.get("checks", []) if c["backend"] == n]
         fl = (B.get("floquet") or {}).get("largest_exponent")
-        rows.append([n, V.get("class", "—"), f"{B['f1_test_pose_hz']:.4f}", _fmt(fl, 4), _fmt(B.get("mle_model"), 4),
+        f1 = B.get("f1_test_pose_hz")
+        rows.append([n, V.get("class", "—"), "—" if f1 is None else f"{f1:.4f}", _fmt(fl, 4), _fmt(B.get("mle_model"), 4),
                      ros_cell,
                      ", ".join(_fmt(v, 2) for v in B.get("zero_one_K", {}).values()),
                      f"{sum(c['passed'] for c in mine)} / {len(mine)}",
@@ -349,8 +188,10 @@ def headline_rows(S):
     rows = []
     for name, B in S["backends"].items():
         r = B.get("response", {})
+        rms = r.get("rms") or {}
         rows.append([name, f"{B['f1_test_pose_hz']:.4f}", ", ".join(f"{v:.2f}" for v in B["frequencies_hz"][:4]),
-                     *(f"{r['rms'][c]:.3e}" for c in ("x", "y", "rz")), f"{r.get('dominant_hz', float('nan')):.3f}",
+                     *(f"{rms[c]:.3e}" if c in rms else "—" for c in ("x", "y", "rz")),
+                     f"{r.get('dominant_hz', float('nan')):.3f}",
                      *(_fmt(B.get("mle_rosenstein", {}).get(c)) for c in ("x", "y", "rz", "combined")),
                      _fmt(B.get("mle_model")), ", ".join(_fmt(v, 2) for v in B.get("zero_one_K", {}).values()),
                      f"{B.get('wall_s', 0):.1f}"])
@@ -385,27 +226,52 @@ def notes(S) -> list:
 
 
 def details(S) -> list[Section]:
-    """The folded part: the indicators in full (:func:`.verdict.sections`), headline numbers, MAC,
-    checks, provenance."""
-    from .verdict import sections
-    p, m = S["paper"], S["paper"]["mle_rosenstein"]
-    paper = (f"Paper: f1 = {p['f1_computed_hz']} Hz computed, {p['f1_measured_hz']} Hz measured; "
-             f"Rosenstein MLE x {m['x']}, y {m['y']}, rz {m['rz']}, combined {m['combined']}.")
+    """The folded part: the indicators in full (the verdict table, then the sections' blocks),
+    headline numbers, MAC, the sections that fold on their own (agreement, clearance), checks,
+    provenance."""
+    from .sections import SECTIONS, by_name
+    inner, own = [], []
+    for sec in SECTIONS:
+        b = sec.blocks(S)
+        if b and sec.details_title:
+            own.append(Section(sec.details_title, b))
+        elif b:
+            inner += b
+    head = []
+    if "paper" in S:
+        p, m = S["paper"], S["paper"]["mle_rosenstein"]
+        head.append(Para(f"Paper: f1 = {p['f1_computed_hz']} Hz computed, {p['f1_measured_hz']} Hz measured; "
+                         f"Rosenstein MLE x {m['x']}, y {m['y']}, rz {m['rz']}, combined {m['combined']}."))
     n_fail = sum(not c["passed"] for c in S["checks"])
-    out = [Section("What the indicators say", [Para(paper), Para(S["verdict"], id="verdict"), *sections(S)],
+    out = [Section("What the indicators say", [*head, Para(S["verdict"], id="verdict"), *by_name("verdict").table(S),
+                                               *inner],
                    summary="What the indicators say: every indicator, Floquet exponents"),
            Section("Headline numbers", [Table(HEAD, headline_rows(S))])]
     mac = mac_table(S)
     if mac is not None:
         out.append(Section("Mode shapes: MAC between backends", [
             Para("Modal assurance criterion of mode k with mode k at the common stations (1 = the same shape)."), mac]))
-    out.append(Section("Checks", [checks_table(S)], summary=f"Checks ({len(S['checks']) - n_fail} of "
-                                                             f"{len(S['checks'])} pass)", open=n_fail > 0))
+    out += own
+    out.append(Section("Checks", [*references_blocks(S), checks_table(S)],
+                       summary=f"Checks ({len(S['checks']) - n_fail} of {len(S['checks'])} pass)", open=n_fail > 0))
     prov = [f"versions: `{json.dumps(S['provenance']['versions'])}`",
             "wall time per part [s]: " + ", ".join(f"{k} {v:.1f}" for k, v in S["wall_s_parts"].items())]
     prov += [f"`{n}` settings: `{json.dumps(v)}`" for n, v in S["provenance"]["settings"].items()]
     out.append(Section("Provenance", [Items(prov)]))
     return out
+
+
+def references_blocks(S) -> list:
+    """What the model is checked against, or that it declares nothing (a model without references)."""
+    refs = S.get("references")
+    if refs is None:
+        return []
+    if not refs:
+        return [Para("The model declares no references (measured or published numbers): the checks are the "
+                     "cross-backend ones only.")]
+    return [Para("The model's references (each a check per backend below, with its tolerance):"),
+            Table(["quantity", "value", "label", "source"],
+                  [[r["quantity"], f"{r['value']:g}", r["label"], r["source"]] for r in refs])]
 
 
 # ---------------------------------------------------------------------------- markdown
@@ -416,7 +282,7 @@ def markdown(S, figs, out) -> str:
          "## Conclusion", "", " ".join(conclusion(S)), "", "## Verdict per backend", ""]
     L += Table(VHEAD, verdict_rows(S)).markdown()
     L += blocks_markdown(notes(S))
-    L += ["", "## Figures, in the paper's order", ""]
+    L += ["", "## " + figures_heading(S), ""]
     for p, label, title, text, files, what in captions(S, figs, out):
         L += [f"![{p.stem}](figures/{p.name})", "",
               f"*{(label + ' — ') if label else ''}{title}.* {text}"
@@ -436,14 +302,14 @@ figure{margin:1.5em 0}figcaption{font-size:14px;color:#333;max-width:1100px}
 details{margin:.6em 0}summary{cursor:pointer;font-weight:bold;font-size:17px}"""
 
 
+def figures_heading(S) -> str:
+    return "Figures, in the paper's order" if "paper" in S else "Figures"
+
+
 def _img(p: Path) -> str:
     data = base64.b64encode(p.read_bytes()).decode()
     mime = "image/gif" if p.suffix == ".gif" else "image/png"
     return f'<img alt="{html.escape(p.stem)}" src="data:{mime};base64,{data}">'
-
-
-def details_block(summary: str, body: str, open_: bool = False) -> str:
-    return f"<details{' open' if open_ else ''}><summary>{html.escape(summary)}</summary>{body}</details>"
 
 
 def html_page(S, figs, out) -> str:
@@ -461,7 +327,7 @@ def html_page(S, figs, out) -> str:
 <p>Model hash <code>{S['model_hash']}</code>, preset <code>{S['preset']}</code>, {S['wall_s']:.0f} s.</p>
 <h2>Conclusion</h2><p id="conclusion">{html.escape(' '.join(conclusion(S)))}</p>
 <h2>Verdict per backend</h2>{Table(VHEAD, verdict_rows(S), id='verdicts').html()}{blocks_html(notes(S))}
-<h2>Figures, in the paper's order</h2>{''.join(figures)}
+<h2>{html.escape(figures_heading(S))}</h2>{''.join(figures)}
 <h2>Details</h2>{''.join(sec.html() for sec in details(S))}
 </body></html>
 """

@@ -1,0 +1,203 @@
+"""The exponents on every backend's response: Rosenstein per channel set with its divergence
+verdict, the 0-1 test (on the main run, and once per period of a periodic motion), a surrogate
+test, Benettin's model-based exponent from two nearby trajectories of the backend's own
+dynamical system, and for fe on a smooth periodic model the check against the modal decay rate."""
+
+from __future__ import annotations
+
+import numpy as np
+
+import math
+
+from ....analysis.indicators import CHANNELS, rosenstein_sets, zero_one_channels
+from ....errors import SimulationError
+from ...tolerances import TOLERANCES, check
+from .. import tasks
+from ..figures import figure_class, save as save_figure
+from ..section import Caption, ReportSection
+
+
+def _f(x):
+    return None if x is None or not np.isfinite(x) else float(x)
+
+
+# relative size of the nearest-neighbour distance (to the embedded attractor's size) below which
+# a series is a repetition, not an orbit with neighbours: see rosenstein_floor in the tolerance table
+FLOOR = TOLERANCES["rosenstein_floor"].value
+
+
+def estimable(r, series) -> dict:
+    """Whether a Rosenstein estimate has neighbours at all: the mean initial log distance y(0)
+    against the embedded attractor's size. A periodic response sampled over many periods finds
+    its neighbour one period later at the integrator's repetition error: then the curve follows
+    what is left of the transient, not a divergence, and the estimate is "not estimable (the
+    series repeats to 1e-k)"."""
+    x = np.asarray(series, float)
+    if x.ndim == 2:                          # the estimator standardises several channels
+        size = math.sqrt(r.embedding_dimension * x.shape[1])
+    else:
+        size = math.sqrt(r.embedding_dimension) * float(np.std(x))
+    y0 = float(r.divergence[0]) if len(r.divergence) else float("nan")
+    rel = math.exp(y0) / size if np.isfinite(y0) and size > 0 else float("nan")
+    ok = bool(np.isfinite(rel) and rel > FLOOR)
+    out = {"estimable": ok, "neighbour_distance_rel": _f(rel), "ln_d0": _f(y0)}
+    if not ok and np.isfinite(rel):
+        out["why"] = f"not estimable (the series repeats to 1e-{int(math.floor(-math.log10(rel)))})"
+    return out
+
+
+def channel_series(ds, key):
+    """The series Rosenstein embeds for ``key``: one channel, or all three for "combined"."""
+    return np.c_[tuple(ds[c].values for c in CHANNELS)] if key == "combined" else ds[key].values
+
+
+#: samples per period of the model's motion that Rosenstein sees at most: the neighbour search costs
+#: about N x (samples per mean period), so an oversampled record (a contact step of 1e-6 s on a
+#: 12-ms revolution: 12 000 samples per period) is strided to this; the paper's robot (400 per
+#: period) is not
+SAMPLES_PER_PERIOD = 1000
+
+
+def record_stride(model) -> int:
+    """The stride that leaves at most SAMPLES_PER_PERIOD samples per period of the model's motion."""
+    traj = model.trajectory
+    if traj is None:
+        return 1
+    w = abs(getattr(traj, "omega", 0.0) or 0.0)
+    period = 2 * math.pi / w if w > 0 else float(traj.t_end)
+    return max(1, int(math.ceil(period / (SAMPLES_PER_PERIOD * model.solver.dt) - 1e-9)))
+
+
+def zero_one_summary(z) -> dict:
+    return {"K": _f(z.K), "verdict": z.verdict, "n_used": int(z.n_used), "sampling": z.sampling,
+            "notes": list(z.notes)}
+
+
+def ros_summary(r):
+    return {k: _f(v) if isinstance(v, float) else v for k, v in
+            {"mle": r.mle, "exponential_divergence": bool(r.exponential_divergence), "divergence_rise": r.divergence_rise,
+             "r2": r.r2, "fit_range": list(r.fit_range), "delay": r.delay, "embedding_dimension": r.embedding_dimension,
+             "mean_period": r.mean_period, "n_points": r.n_points}.items()}
+
+
+def zero_one_stroboscopic(sim, P) -> dict:
+    """The 0-1 test on the output point's response sampled once per period T = 2 pi / omega over
+    ``P.zero_one_periods`` periods after the transient (the stroboscopic map of the forced system)."""
+    from ....analysis._util import AnalysisInputError
+    from ....analysis.phase import stroboscopic
+    from ....analysis.zero_one import zero_one_test
+    omega = abs(sim.model.trajectory.omega)
+    period = 2 * np.pi / omega
+    t_end = P.t_transient + (P.zero_one_periods + 1) * period
+    ds = sim.simulate(t_end=t_end, progress=True)
+    st = stroboscopic(ds["time"].values, np.column_stack([ds[c].values for c in CHANNELS]), omega=omega,
+                      t_transient=P.t_transient)
+    how = f"once per trajectory period T = {period:.4g} s after {P.t_transient:g} s, {st.values.shape[0]} periods"
+    out = {}
+    for k, c in enumerate(CHANNELS):
+        try:
+            out[c] = {**zero_one_summary(zero_one_test(st.values[:, k], subsample=1, seed=0)), "sampling": how}
+        except AnalysisInputError as exc:     # fewer samples than the test takes at all
+            out[c] = {"K": None, "verdict": "too short", "n_used": int(st.values.shape[0]), "sampling": how,
+                      "notes": [str(exc)]}
+    return out
+
+
+class Exponents(ReportSection):
+    name = "exponents"
+    captions = (Caption(
+        "divergence_", 81, "Fig. 11", "Rosenstein divergence curves ({b})",
+        "Mean log distance of initially nearest neighbours against time, after the transient, with the fitted line and "
+        "window. Look for: a straight rise of at least one e-fold (exponential divergence); a flat or saturating curve "
+        "makes the slope meaningless.", "response"),)
+
+    def applies(self, ctx):
+        return ctx.plan.has_motion
+
+    def compute(self, ctx):
+        from ....analysis import benettin_lle, surrogate_test
+        S, P = ctx.S, ctx.plan
+        # per backend, the Rosenstein curves already computed on its response: the paper-style estimates
+        # and the sensitivity rows that embed the same series the same way reuse them (the same numbers)
+        ctx.ros_cache.update({name: {} for name in ctx.responses})
+        stride = record_stride(ctx.model)
+        for name, ds in ctx.responses.items():
+            with ctx.timer(f"{name}: Rosenstein, 0-1 test, surrogates"):
+                d = ds.sel(time=slice(P.t_transient, None))
+                B = S["backends"][name]
+                if stride > 1:
+                    d = d.isel(time=slice(None, None, stride))
+                    B["indicator_stride"] = {"stride": stride, "dt": float(d.time[1] - d.time[0]), "why": (
+                        f"at most {SAMPLES_PER_PERIOD} samples per period of the motion for the series indicators")}
+                # an input the estimator refuses (e.g. too short) is said, not hidden
+                ros, errors = rosenstein_sets(d, keep_errors=True, cache=ctx.ros_cache[name])
+                if errors:
+                    B["rosenstein_errors"] = errors
+                ctx.ros_all[name] = ros
+                B["mle_rosenstein"] = {k: _f(ros[k].mle) if k in ros else None for k in (*CHANNELS, "combined")}
+                B["rosenstein"] = {k: ros_summary(r) for k, r in ros.items()}
+                # whether each estimate has neighbours at all (a periodic record repeats to the integrator's error)
+                B["estimable_detail"] = {k: estimable(r, channel_series(d, k)) for k, r in ros.items()}
+                B["estimable"] = {k: v["estimable"] for k, v in B["estimable_detail"].items()}
+                B["zero_one"] = {"main_run": {c: zero_one_summary(z) for c, z in zero_one_channels(d, seed=0).items()}}
+                B["zero_one_K"] = {c: B["zero_one"]["main_run"][c]["K"] for c in CHANNELS}
+                sur = surrogate_test(d, channel="x", null="iaaft", n_surrogates=P.n_surrogates, seed=0)
+                B["surrogate_x"] = {"p_value": sur.p_value, "rejected": bool(sur.rejected), "rank": int(sur.rank),
+                                    "n_surrogates": sur.n_surrogates, "null": sur.null}
+        paper = ctx.publication.rosenstein_mle if ctx.publication else {}
+        ctx.figs["divergence"] = divergence_figures(ctx.ros_all, ctx.out, paper)
+        for name, sim in ctx.sims.items():
+            if name not in P.zero_one_backends or P.zero_one_periods < 1:
+                continue
+            with ctx.timer(f"{name}: 0-1 test once per period ({P.zero_one_periods} periods)"):
+                B = S["backends"][name]
+                try:
+                    strobe = zero_one_stroboscopic(sim, P)
+                except SimulationError as exc:
+                    B["zero_one"]["once_per_period"] = {"error": str(exc)}
+                    continue
+                B["zero_one"]["once_per_period"] = strobe
+                B["zero_one_K"] = {c: strobe[c]["K"] for c in CHANNELS}
+        for name, sim in ctx.sims.items():
+            with ctx.timer(f"{name}: model-based exponent (Benettin)"):
+                b = P.benettin_for(name)
+                try:
+                    system = sim.dynamical_system(t_end=b["t_transient"] + b["t_total"] + 1.0, dt=b["dt"])
+                    res = benettin_lle(system, renorm_interval=b["renorm_interval"], t_total=b["t_total"],
+                                       t_transient=b["t_transient"], t_align=b["t_total"] / 2, seed=0)
+                    S["backends"][name]["mle_model"] = res.exponent
+                    S["backends"][name]["benettin"] = {"exponent": res.exponent, "running_final": float(res.running[-1]),
+                                                       "stderr": res.stderr, "t_align": res.t_align,
+                                                       **{k: v for k, v in b.items()}}
+                except (NotImplementedError, SimulationError) as exc:
+                    S["backends"][name]["mle_model"] = None
+                    S["backends"][name]["benettin"] = {"error": str(exc)}
+        # a smooth model linear in its elastic coordinates (fe without clearance joints) on a periodic
+        # motion: nearby trajectories converge at the least-damped modal rate
+        if "fe" in ctx.sims and P.periodic and not ctx.clearance and S["backends"]["fe"].get("mle_model") is not None:
+            decay = tasks.modal_decay_rate(ctx.sims["fe"])
+            S["backends"]["fe"]["modal_decay_rate"] = decay
+            S["checks"].append(check("model-based exponent vs −ζ1ω1 of the frozen structure", "fe",
+                                     S["backends"]["fe"]["mle_model"], decay, "model_lle_vs_modal_decay.fe"))
+
+
+def divergence_figures(ros_all, out, paper_mle):
+    from ....analysis.figures import divergence_plot
+    Figure = figure_class()
+    paths = []
+    for name, ros in ros_all.items():
+        if not ros:
+            continue
+        fig = Figure(figsize=(12, 3.5), layout="constrained")
+        ax = fig.subplots(1, 4)
+        for k, (key, r) in enumerate(ros.items()):
+            title = f"{key}: slope {r.mle:.3g} 1/s" + (f"\n(paper {paper_mle[key]} 1/s)" if key in paper_mle else "")
+            divergence_plot(r, ax=ax[k], title=title)
+            ax[k].title.set_fontsize(10)
+        fig.suptitle(f"{name}: Rosenstein divergence curves with the fit window"
+                     + (" (Fig. 11)" if paper_mle else ""))
+        paths.append(save_figure(fig, out, f"divergence_{name}"))
+    return paths
+
+
+SECTION = Exponents()
