@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import re
 import runpy
 import subprocess
 import sys
@@ -27,7 +28,7 @@ def _mujoco_frequencies(m, n=6):
     """Undamped frequencies of a loaded MjModel without gravity, from the linearised step map at
     h = 1e-6 (s = log(z)/h), written here independently of the backend's code."""
     import mujoco
-    m.opt.timestep, m.opt.gravity[:], m.dof_damping[:] = 1e-6, 0.0, 0.0
+    m.opt.timestep, m.opt.gravity[:], m.dof_damping[:], m.tendon_damping[:] = 1e-6, 0.0, 0.0, 0.0
     d = mujoco.MjData(m)
     mujoco.mj_forward(m, d)
     A = np.zeros((2 * m.nv + m.na, 2 * m.nv + m.na))
@@ -54,6 +55,77 @@ def test_mujoco_export_loads_and_has_the_backends_frequencies(model, options, tm
     # MJCF carries six significant digits: the frequencies agree to ~1e-6, far below any tolerance
     assert np.allclose(f, ref, rtol=1e-4), (f, ref)
     assert m.nu == 2 * len([j for j in sim.model.linkage.joints if j.type == "motor"])   # position + velocity servo
+    if sim.approximation == "chain":
+        # every piece drawn (MuJoCo's viewer showed an empty scene: ngeom was 0), visual only:
+        # no collisions, and the bodies' mass and inertia those of the backend's own build
+        from flexchaos.backends.mujoco.export import VISUAL_GROUP
+        from flexchaos.models.motion import pose_motion
+        b = sim.build(pose_motion(sim.model, None, sim.linkage))
+        assert m.ngeom >= b.n_pieces > 0
+        assert not m.geom_contype.any() and not m.geom_conaffinity.any() and (m.geom_group == VISUAL_GROUP).all()
+        capsules = m.geom_type == mujoco.mjtGeom.mjGEOM_CAPSULE
+        assert capsules.sum() == b.n_pieces and (m.geom_size[capsules, 0] > 0).all()
+        assert np.allclose(m.body_mass, b.model.body_mass, rtol=1e-5)
+        assert np.allclose(m.body_inertia, b.model.body_inertia, rtol=1e-5, atol=1e-12)
+
+
+def _damped_modes(m, n=3):
+    """(frequencies [Hz], damping ratios) of the first n oscillating modes of a loaded MjModel at
+    its own integrator and step, gravity off: the damped eigenvalues z of its one-step map
+    (``mjd_transitionFD``, valid here: the chain has no plastic state), s = log(z)/h, ζ = -Re s/|s|;
+    written here independently of the backend's measurement."""
+    import mujoco
+    m.opt.gravity[:] = 0.0
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    A = np.zeros((2 * m.nv + m.na, 2 * m.nv + m.na))
+    mujoco.mjd_transitionFD(m, d, 1e-6, True, A, None, None, None)
+    s = np.log(np.linalg.eigvals(A).astype(complex)) / m.opt.timestep
+    w = np.abs(s)
+    keep = (s.imag > 0) & (-s.real < 0.3 * w)
+    order = np.argsort(w[keep])[:n]
+    return w[keep][order] / (2 * np.pi), (-s.real / w)[keep][order]
+
+
+@pytest.mark.mujoco
+@pytest.mark.parametrize("model", ["controllable_robot", "crank_rocker"])
+def test_mujoco_export_carries_the_models_damping(model, tmp_path):
+    """The file alone damps like the backend: before, every dof_damping was 0 (the backend adds
+    its Rayleigh forces in Python) and the robot's file gave zeta = 0.0106/0.0170/0.0706 (the
+    discrete integrator's own damping) against the backend's 0.0202/0.0155/0.0219."""
+    mujoco = pytest.importorskip("mujoco")
+    from flexchaos.backends.mujoco.simulator import DAMPING_TOLERANCE
+    out = tmp_path / "robot.xml"
+    rc, _, err = _run(["export", model, "--backend", "mujoco", "--out", str(out)])
+    assert rc == 0, err
+    text = out.read_text()
+    m = mujoco.MjModel.from_xml_path(str(out))
+    f, zeta = _damped_modes(m)
+    sim = create("mujoco", model)
+    w_b, zeta_b = sim.modal_damping(None)
+    assert np.allclose(f, w_b / (2 * np.pi), rtol=1e-3), (f, w_b / (2 * np.pi))
+    # Tolerance: DAMPING_TOLERANCE (5 % of the ratio + 1e-4), the one the backend's own runs are
+    # held to against the model's Rayleigh ratios; the file's step is chosen by the same rule, and
+    # the backend's modal damping (at 1e-5 s) is the model's to 0.1 %. Without the mass part
+    # (alpha M: 86 % of the robot's first ratio) or with the integrator's own damping the file
+    # misses it by far more (0.0106 against 0.0202 before).
+    tol = DAMPING_TOLERANCE["rel"] * zeta_b + DAMPING_TOLERANCE["abs"]
+    assert (np.abs(zeta - zeta_b) <= tol).all(), (zeta, zeta_b)
+    # the stiffness part is native joint damping (beta - h) k on every spring
+    h = m.opt.timestep
+    springs = m.jnt_stiffness > 0
+    assert np.allclose(m.dof_damping[m.jnt_dofadr[springs]], max(sim.beta - h, 0.0) * m.jnt_stiffness[springs],
+                       rtol=1e-5)
+    assert m.ntendon > 0 and (m.tendon_damping > 0).all()          # the mass part: alpha M as tendons
+    # the header states the ratios measured when exporting, beside the backend's: the same numbers
+    head = text[:text.index("-->")]
+    stated = [float(x) for x in re.findall(r"Hz   file ([0-9.]+)   backend", head)]
+    backend = [float(x) for x in re.findall(r"   backend ([0-9.]+)   difference", head)]
+    assert len(stated) == 3 and "Not represented:" in head and "Largest difference from the backend" in head
+    # the export measures with the backend's K-step map at FD_EPS = 1e-5, this test with one step
+    # at 1e-6: they agreed to 0.05 % on these models; the header prints 5 decimals
+    assert np.allclose(stated, zeta, rtol=0.01, atol=5e-6), (stated, zeta)
+    assert np.allclose(backend, zeta_b, rtol=0, atol=5e-6), (backend, zeta_b)
 
 
 @pytest.mark.exudyn
