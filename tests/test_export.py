@@ -92,11 +92,12 @@ def _damped_modes(m, n=3):
 def test_mujoco_export_carries_the_models_damping(model, tmp_path):
     """The file alone damps like the backend: before, every dof_damping was 0 (the backend adds
     its Rayleigh forces in Python) and the robot's file gave zeta = 0.0106/0.0170/0.0706 (the
-    discrete integrator's own damping) against the backend's 0.0202/0.0155/0.0219."""
+    discrete integrator's own damping) against the backend's 0.0202/0.0155/0.0219. Also checks
+    that ``--backend`` defaults to the one the extension names (.xml -> mujoco)."""
     mujoco = pytest.importorskip("mujoco")
     from flexchaos.backends.mujoco.simulator import DAMPING_TOLERANCE
     out = tmp_path / "robot.xml"
-    rc, _, err = _run(["export", model, "--backend", "mujoco", "--out", str(out)])
+    rc, _, err = _run(["export", model, "--out", str(out)])
     assert rc == 0, err
     text = out.read_text()
     m = mujoco.MjModel.from_xml_path(str(out))
@@ -152,7 +153,8 @@ def test_exudyn_export_is_a_script_that_builds_the_same_system(model, tmp_path):
 def test_exudyn_export_at_another_pose(tmp_path):
     pytest.importorskip("exudyn")
     out = tmp_path / "p.py"
-    assert _run(["export", "--backend", "exudyn", "--pose", "[0, 1.3, -0.5, 0, 0]", "--out", str(out)])[0] == 0
+    # no --backend: the .py extension names exudyn
+    assert _run(["export", "--pose", "[0, 1.3, -0.5, 0, 0]", "--out", str(out)])[0] == 0
     ns = runpy.run_path(str(out), run_name="exported")
     ref = create("exudyn", "controllable_robot").modes([0, 1.3, -0.5, 0, 0], n=3).frequency_hz.values
     test_pose = create("exudyn", "controllable_robot").modes(n=1).frequency_hz.values[0]
@@ -165,11 +167,18 @@ def test_exudyn_export_at_another_pose(tmp_path):
     (["export", "--backend", "mujoco", "--out", "r.py"], "--out r.py: an export for mujoco is a .xml file"),
     (["export", "--backend", "exudyn", "--out", "r.xml"], "--out r.xml: an export for exudyn is a .py file"),
     (["export", "--backend", "mujoco", "--pose", "[1]", "--out", "r.xml"], "--pose: needs 5 or 6 joint angles, got 1"),
+    # no --backend: the extension must name one (it was "fe: nothing to export")
+    (["export", "--out", "r.txt"], "--out r.txt: the extension '.txt' names no backend and --backend is not given; "
+                                   "engine-native exports: .xml -> mujoco, .py -> exudyn"),
+    (["export", "--out", "robot"], "--out robot: a file name without extension names no backend"),
+    (["export", "--backend", "mujocoo", "--out", "r.xml"], "unknown backend 'mujocoo'; registered backends: fe, exudyn, mujoco"),
+    (["export", "--out", "no/such/dir/r.xml"], "--out no/such/dir/r.xml: the folder no/such/dir does not exist"),
 ])
 def test_export_bad_input(argv, expected, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     rc, _, err = _run(argv)
     assert rc == 2 and expected in err and "Traceback" not in err
+    assert not (tmp_path / "no").exists()
 
 
 @pytest.mark.mujoco

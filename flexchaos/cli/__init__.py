@@ -25,8 +25,49 @@ _COMMAND_MODULES = (
 )
 
 
+class ArgumentParser(argparse.ArgumentParser):
+    """argparse with its errors as one line, ``flexchaos: error: <command>: <message> (see ...
+    --help)``, exit status 2: the form of every other flexchaos error (argparse prints the usage
+    and ``flexchaos simulate: error: ...`` over several lines). Subparsers get this class too."""
+
+    def error(self, message):
+        command = self.prog.split(" ", 1)[1] if " " in self.prog else ""
+        head = f"{command}: " if command else ""
+        sys.stderr.write(f"flexchaos: error: {head}{message} (see {self.prog} --help)\n")
+        sys.exit(2)
+
+
+def check_out_file(path, option: str = "--out"):
+    """The one rule for every command that writes a file: its folder must exist (a
+    :class:`FlexchaosError` naming the option, the file and the missing folder, raised before any
+    work; a typo in a folder name never silently creates a tree of folders). Returns ``path``."""
+    from pathlib import Path
+    p = Path(path)
+    folder = p.parent
+    if p.is_dir():
+        raise FlexchaosError(f"{option} {path}: is a folder, not a file")
+    if not folder.is_dir():
+        what = "is not a folder" if folder.exists() else "does not exist"
+        raise FlexchaosError(f"{option} {path}: the folder {folder} {what}; create it first")
+    return path
+
+
+def check_out_dir(path, option: str = "--out", default=None):
+    """The rule for a command that writes into an output folder (``bench``, ``report``, ``run`` of
+    a report): the folder itself is created if missing, but the parent of a given folder must
+    exist (the same error as :func:`check_out_file`); only the command's own ``default`` (e.g.
+    ``out/bench``) is created with its parents. A file of that name is refused. Returns ``path``."""
+    from pathlib import Path
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise FlexchaosError(f"{option} {path}: is a file, not a folder")
+    if not p.exists() and (default is None or p != Path(default)):
+        check_out_file(p, option)
+    return path
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = ArgumentParser(
         prog="flexchaos",
         description="Flexible-robot dynamics on three engines, with honest chaos indicators.")
     parser.add_argument("--version", action="version", version=_version())

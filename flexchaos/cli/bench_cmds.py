@@ -4,9 +4,13 @@ from __future__ import annotations
 
 import json
 
+DEFAULT_OUT = "out/bench"
+
 
 def cmd_bench(args):
     from ..validation.bench import format_table, run_bench
+    from . import check_out_dir
+    check_out_dir(args.out, default=DEFAULT_OUT)
     cases = None if args.case is None else [args.case.replace("-", "_")]
     levels = None if args.levels is None else [int(i) for i in args.levels.split(",")]
     configs = None if args.config is None else args.config.split(",")
@@ -22,5 +26,5 @@ def register(sub):
     p.add_argument("--levels", help="discretisation levels to run, e.g. 0,1 (default: all; the table shows the finest)")
     p.add_argument("--config", help="clearance-slider-crank only: chaotic or periodic (default: both, each 10-40 minutes per backend)")
     p.add_argument("--json", action="store_true", help="print the records as JSON")
-    p.add_argument("--out", default="out/bench", help="folder for bench.json and the work-precision figures (default out/bench)")
+    p.add_argument("--out", default=DEFAULT_OUT, help="folder for bench.json and the work-precision figures (default out/bench; created if missing, its parent must exist)")
     p.set_defaults(func=cmd_bench)

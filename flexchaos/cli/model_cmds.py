@@ -8,17 +8,23 @@ import time
 
 from ..errors import FlexchaosError
 
-MODEL_HELP = "model file or bundled name (default: controllable_robot)"
+MODEL_HELP = "model file or bundled name"
 
 
 def add_model_arg(p):
-    p.add_argument("model", nargs="?", default="controllable_robot", metavar="MODEL", help=MODEL_HELP)
+    p.add_argument("model", nargs="?", default="controllable_robot", metavar="MODEL",
+                   help=MODEL_HELP + " (default: controllable_robot)")
 
 
-def add_backend_arg(p):
-    p.add_argument("--backend", default="fe", help="fe | exudyn | mujoco (default: fe)")
+def add_backend_arg(p, default="fe", help=None):
+    p.add_argument("--backend", default=default, help=help or f"fe | exudyn | mujoco (default: {default})")
     p.add_argument("--option", action="append", default=[], metavar="KEY=VALUE",
-                   help="backend option, e.g. refine=2 (repeatable)")
+                   help="backend option, e.g. refine=2 (repeatable; an unknown option or a value of the wrong "
+                        "type lists the backend's options with their types)")
+
+
+def add_pose_arg(p):
+    p.add_argument("--pose", default="test", help="'test' (default), JSON joint angles [rad] or JSON motor angles [deg]")
 
 
 def parse_options(items) -> dict:
@@ -35,12 +41,10 @@ def parse_options(items) -> dict:
 
 
 def make_simulator(args):
-    from ..backends import create
-    opts = parse_options(args.option)
-    try:
-        return create(args.backend, args.model, **opts)
-    except (TypeError, ValueError) as exc:      # unknown keyword, or a value of the wrong kind (refine=abc)
-        raise FlexchaosError(f"backend {args.backend!r}: bad option ({exc})") from None
+    from ..backends import check_names, check_options, create
+    check_names([args.backend])
+    opts = check_options(args.backend, parse_options(args.option))
+    return create(args.backend, args.model, **opts)
 
 
 def parse_pose(text):
@@ -98,6 +102,8 @@ def cmd_modes(args):
 
 def cmd_simulate(args):
     from ..results import save
+    from . import check_out_file
+    check_out_file(args.out)
     sim = make_simulator(args)
     t0 = time.perf_counter()
     ds = sim.simulate(radius=args.radius, omega=args.omega, t_end=args.t_end, dt=args.dt,
@@ -174,7 +180,8 @@ def cmd_schema(args):
     text = json.dumps(json_schema(), indent=2)
     if args.out:
         from ..results import write_bytes_atomic
-        write_bytes_atomic(args.out, (text + "\n").encode())
+        from . import check_out_file
+        write_bytes_atomic(check_out_file(args.out), (text + "\n").encode())
     else:
         sys.stdout.write(text + "\n")
     return 0
@@ -184,7 +191,7 @@ def register(sub):
     p = sub.add_parser("modes", help="natural frequencies at a frozen pose (motors locked)")
     add_model_arg(p)
     add_backend_arg(p)
-    p.add_argument("--pose", default="test", help="'test' (default), JSON joint angles [rad] or JSON motor angles [deg]")
+    add_pose_arg(p)
     p.add_argument("--n", type=int, default=6, help="number of modes (default 6)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_modes)
@@ -197,17 +204,17 @@ def register(sub):
     p.add_argument("--t-end", type=float, help="simulated time [s] (default: the model's)")
     p.add_argument("--dt", type=float, help="time step [s] (default: the model's, 0.01 for the paper)")
     p.add_argument("--method", help="integrator (fe: newmark | rk4)")
-    p.add_argument("--out", required=True, help="output NetCDF file")
+    p.add_argument("--out", required=True, help="output NetCDF file (its folder must exist)")
     p.add_argument("--quiet", action="store_true", help="no progress or summary output")
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("validate-model", help="check a model file (exit 0 with a summary, or 2 with the problem)")
-    p.add_argument("model", metavar="MODEL", help=MODEL_HELP)
+    p.add_argument("model", metavar="MODEL", help=MODEL_HELP + " (required)")
     p.set_defaults(func=cmd_validate)
 
     p = sub.add_parser("calibrate", help="re-fit the section stiffness factor to the test-pose frequency")
     add_model_arg(p)
-    p.add_argument("--backend", default="fe")
+    p.add_argument("--backend", default="fe", help="backend whose f1 is fitted: fe | exudyn | mujoco (default: fe)")
     p.add_argument("--target", type=float, help="target f1 [Hz] (default: test_pose.computed_hz)")
     p.add_argument("--parameter", default="stiffness_factor", choices=("stiffness_factor", "torsional_stiffness"),
                    help="what to fit: the section stiffness factor (default) or one torsional stiffness for every "
@@ -216,5 +223,5 @@ def register(sub):
     p.set_defaults(func=cmd_calibrate)
 
     p = sub.add_parser("schema", help="print the JSON Schema of the model format (for editors)")
-    p.add_argument("--out", help="write to this file instead of stdout")
+    p.add_argument("--out", help="write to this file instead of stdout (its folder must exist)")
     p.set_defaults(func=cmd_schema)

@@ -58,16 +58,22 @@ def load_run_config(path):
 
 
 def cmd_run(args):
-    from ..backends import create
+    from ..backends import check_names, check_options, create
+    from . import check_out_dir, check_out_file
     cfg = load_run_config(args.config)
     backend = args.backend or cfg.backend
     s = dict(cfg.settings)
     if cfg.task == "report":
         from ..validation.report import run_report
-        backends = [backend] if args.backend else (cfg.backends or [backend])
-        run_report(cfg.model, backends=backends, out=cfg.out or "out/report", **s)
+        backends = check_names([backend] if args.backend else (cfg.backends or [backend]))
+        out = check_out_dir(cfg.out or "out/report", f"{args.config}: out", default="out/report")
+        run_report(cfg.model, backends=backends, out=out, **s)
         return 0
-    sim = create(backend, cfg.model, **cfg.options)
+    check_names([backend])
+    out = None
+    if cfg.task == "simulate":
+        out = check_out_file(cfg.out or f"{backend}_run.nc", f"{args.config}: out")
+    sim = create(backend, cfg.model, **check_options(backend, cfg.options))
     if cfg.task == "modes":
         ds = sim.modes(s.get("pose"), n=int(s.get("n", 6)))
         print(json.dumps({"backend": backend, "pose": json.loads(ds.attrs["pose"]),
@@ -77,7 +83,6 @@ def cmd_run(args):
                       method=s.get("method"), progress=True)
     if cfg.task == "simulate":
         from ..results import save
-        out = cfg.out or f"{backend}_run.nc"
         save(ds, out)
         print(f"{backend}: {ds.sizes['time']} samples -> {out}")
         return 0
