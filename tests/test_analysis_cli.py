@@ -218,3 +218,49 @@ def test_lyapunov_surrogates_option(files, capsys, series):
     assert "exponential divergence alone is not chaos" in capsys.readouterr().out
     assert main(["lyapunov", str(files / "henon.npy"), "--dt", "1", "--surrogates", "5"]) == 2
     assert "--surrogates must be at least 19" in capsys.readouterr().err
+
+
+def test_lyapunov_prints_one_verdict_line_with_the_rise_it_judged(series, tmp_path, capsys):
+    """On a record whose divergence curve is extended for the verdict (Rössler: the first
+    horizon's fitted line rises 1.15 e-folds, the judged curve 1.57), the summary printed the first
+    and a note the second: now one verdict line with the judged rise and R^2; JSON adds
+    verdict_rise, verdict_r2 and verdict_text beside the old keys."""
+    np.save(tmp_path / "r.npy", series("rossler_classic_x"))
+    d = _json(capsys, ["lyapunov", str(tmp_path / "r.npy"), "--dt", "0.01", "--json"])
+    assert LYAP_KEYS <= d.keys() and {"verdict_rise", "verdict_r2", "verdict_text"} <= d.keys()
+    assert abs(d["verdict_rise"] - d["divergence_rise"]) > 0.1       # the case where the two differ
+    assert main(["lyapunov", str(tmp_path / "r.npy"), "--dt", "0.01"]) == 0
+    lines = [l for l in capsys.readouterr().out.splitlines() if not l.strip().startswith("note:")]
+    verdict = [l for l in lines if l.strip().startswith("verdict:")]
+    assert len(verdict) == 1 and verdict[0].strip() == "verdict: " + d["verdict_text"]
+    assert f"rise {d['verdict_rise']:.2f} e-folds, R^2 {d['verdict_r2']:.3f}" in verdict[0]
+    assert sum("rise" in l for l in lines) == 1 and "exponential divergence" in verdict[0]
+
+
+def test_t_start_drops_the_transient(files, tmp_path, capsys):
+    a = _json(capsys, ["lyapunov", str(files / "henon.nc"), "--column", "x", "--json"])
+    b = _json(capsys, ["lyapunov", str(files / "henon.nc"), "--column", "x", "--t-start", "100", "--json"])
+    assert a["n_points"] == 600 and b["n_points"] == 500 and b["t_start"] == 100   # time 0, 1, ..., 599
+    c = _json(capsys, ["lyapunov", str(files / "henon.npy"), "--dt", "2", "--t-start", "100", "--json"])
+    assert c["n_points"] == 550                                     # no time in the file: index x --dt
+    np.save(tmp_path / "h.npy", ts.henon_series(1600))
+    z0 = _json(capsys, ["zero-one", str(tmp_path / "h.npy"), "--json"])
+    z = _json(capsys, ["zero-one", str(tmp_path / "h.npy"), "--dt", "1", "--t-start", "700", "--json"])
+    assert z0["n_points"] == 1600 and z0["verdict"] == "chaotic"
+    assert z["n_points"] == 900 and z["verdict"] == "too short" and z["t_start"] == 700   # below 1000 points
+    assert main(["zero-one", str(tmp_path / "h.npy"), "--dt", "1", "--t-start", "700"]) == 0
+    out = capsys.readouterr().out
+    assert "from t = 700 s" in out and sum(l.strip().startswith("verdict:") for l in out.splitlines()) == 1
+
+
+@pytest.mark.parametrize("argv, expected", [
+    (["lyapunov", "{d}/henon.nc", "--column", "x", "--t-start", "600"], "--t-start 600 s leaves no samples (the "
+                                                                         "series spans 0-599 s)"),
+    (["zero-one", "{d}/henon.npy", "--t-start", "5"], "--t-start needs the samples' times: the file has no time "
+                                                      "coordinate or time column; give --dt"),
+    (["lyapunov", "{d}/henon.npy", "--dt", "1", "--t-start", "nan"], "--t-start must be a finite time"),
+])
+def test_t_start_errors(files, argv, expected, capsys):
+    assert main([a.format(d=files) for a in argv]) == 2
+    err = capsys.readouterr().err
+    assert expected in err and len(err.strip().splitlines()) == 1

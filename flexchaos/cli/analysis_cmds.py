@@ -20,6 +20,7 @@ def register(subparsers) -> None:
                    help="sampling interval [s]; default: the step of the file's time (a .nc time coordinate "
                         "or a .csv column named time or t; a .npy file needs --dt)")
     p.add_argument("--column", help="column (.csv) or variable (.nc) to analyse")
+    add_t_start(p)
     p.add_argument("--delay", type=int, help="embedding delay [samples] (default: automatic)")
     p.add_argument("--dim", type=int, help="embedding dimension (default: Cao's method)")
     p.add_argument("--max-steps", type=int, help="horizon of the divergence curve [steps]")
@@ -56,12 +57,41 @@ def register(subparsers) -> None:
     z.add_argument("series", metavar="SERIES")
     z.add_argument("--dt", type=float, help="sampling interval [s] (needed with --subsample period)")
     z.add_argument("--column", help="column (.csv) or variable (.nc) to analyse")
+    add_t_start(z)
     z.add_argument("--subsample", default="auto",
                    help="keep every k-th sample, 'auto' (default) or 'period' (with --period)")
     z.add_argument("--period", type=float, help="forcing period [s] for --subsample period")
     z.add_argument("--seed", type=int, default=0, help="seed of the random c values")
     z.add_argument("--json", action="store_true", help="print one JSON object")
     z.set_defaults(func=_zero_one)
+
+
+def add_t_start(p) -> None:
+    p.add_argument("--t-start", type=float, metavar="SECONDS",
+                   help="drop the samples before this time [s] (a transient): the file's time values, or "
+                        "sample index x --dt for a file without them; an error if nothing is left")
+
+
+def drop_transient(x, time, dt, t_start, path):
+    """``(x, time)`` without the samples before ``t_start`` [s] (the file's time values, or index ×
+    dt where it has none); ``t_start`` None keeps everything. An error names the file's time span
+    when nothing would be left, or when there is no time to cut by."""
+    import numpy as np
+    if t_start is None:
+        return x, time
+    if not np.isfinite(t_start):
+        raise InputError(f"--t-start must be a finite time [s], got {t_start}")
+    if time is None:
+        if dt is None:
+            raise InputError(f"{path}: --t-start needs the samples' times: the file has no time coordinate or "
+                             f"time column; give --dt")
+        t = np.arange(len(x)) * dt
+    else:
+        t = np.asarray(time, float)
+    keep = t >= t_start - 1e-9 * max(abs(t_start), 1.0)
+    if not keep.any():
+        raise InputError(f"{path}: --t-start {t_start:g} s leaves no samples (the series spans {t[0]:g}-{t[-1]:g} s)")
+    return x[keep], (None if time is None else t[keep])
 
 
 def _lyapunov(args) -> int:
@@ -89,6 +119,7 @@ def _lyapunov(args) -> int:
                          f"got {args.surrogates}")
     x, name, time = read_series(args.series, args.column)
     dt = args.dt if args.dt is not None else _time_step(args.series, time)
+    x, time = drop_transient(x, time, dt, args.t_start, args.series)
     sur = None
     try:
         res = lyapunov_rosenstein(x, dt, delay=args.delay, dim=args.dim, max_steps=args.max_steps,
@@ -98,19 +129,24 @@ def _lyapunov(args) -> int:
             sur = surrogate_test(x, null="iaaft", n_surrogates=args.surrogates)
     except InputError as exc:
         raise InputError(f"{args.series}: column {name!r}: {exc}") from None
+    line = lyapunov_verdict_line(res)
     if args.json:
         d = res.to_dict()
         d["series"] = str(args.series)
         d["column"] = name
+        d["t_start"] = args.t_start
+        # what the verdict judged (the same numbers as its text line; divergence_rise and r2 stay
+        # the exponent's fit on the first horizon)
+        d["verdict_rise"], d["verdict_r2"], d["verdict_text"] = res.verdict_rise, res.verdict_r2, line
         if sur is not None:
             d["surrogate_test"] = {k: v for k, v in sur.to_dict().items() if k != "surrogate_statistics"}
         print(json.dumps(d))
     else:
-        verdict = "exponential divergence" if res.exponential_divergence else "NO exponential divergence"
-        print(f"{args.series} [{name}]: largest Lyapunov exponent {res.mle:.4g} 1/s ({verdict})")
+        cut = f" from t = {args.t_start:g} s" if args.t_start is not None else ""
+        print(f"{args.series} [{name}]: largest Lyapunov exponent {res.mle:.4g} 1/s ({res.n_points} points{cut})")
+        print(f"  verdict: {line}")
         print(f"  delay {res.delay} samples, dimension {res.embedding_dimension}, mean period "
-              f"{res.mean_period:.4g} s, fit {res.fit_range[0]:.4g}-{res.fit_range[1]:.4g} s, "
-              f"R^2 {res.r2:.3f}, rise {res.divergence_rise:.2f} e-folds, {res.n_points} points")
+              f"{res.mean_period:.4g} s, exponent fitted over {res.fit_range[0]:.4g}-{res.fit_range[1]:.4g} s")
         if res.parameters.get("fit_model") == "line + offset":
             print(f"  fit: line + offset (the straight line's slope {res.mle_line:.4g} 1/s)")
         if args.jacobian:
@@ -127,6 +163,20 @@ def _lyapunov(args) -> int:
             print("  note: exponential divergence alone is not chaos: slowly correlated noise can show it "
                   "too; --surrogates 39 tests against a linear stochastic process")
     return 0
+
+
+def lyapunov_verdict_line(res) -> str:
+    """The divergence verdict in one line, with the rise and R^2 it judged (``verdict_rise``,
+    ``verdict_r2``: on the curve up to its plateau, which may extend past the exponent's fit)."""
+    import math
+    if not math.isfinite(res.mle):
+        return "NO exponential divergence (no usable neighbour pairs)"
+    v = res.parameters.get("verdict_curve")
+    fr = v["fit_range"] if v else res.fit_range
+    where = (f"on the curve extended to {v['max_steps']} steps" if v else "on the divergence curve")
+    return (("exponential divergence" if res.exponential_divergence else "NO exponential divergence")
+            + f": rise {res.verdict_rise:.2f} e-folds, R^2 {res.verdict_r2:.3f} over {fr[0]:.4g}-{fr[1]:.4g} s "
+            + where)
 
 
 def _time_step(path, time) -> float:
@@ -147,7 +197,8 @@ def _zero_one(args) -> int:
             sub = int(sub)
         except ValueError:
             raise InputError(f"--subsample must be an integer, 'auto' or 'period', got {sub!r}") from None
-    x, name, _ = read_series(args.series, args.column)
+    x, name, time = read_series(args.series, args.column)
+    x, time = drop_transient(x, time, args.dt, args.t_start, args.series)
     try:
         res = zero_one_test(x, dt=args.dt, subsample=sub, period=args.period, seed=args.seed)
     except InputError as exc:
@@ -159,13 +210,13 @@ def _zero_one(args) -> int:
                               if res.K_c.size else None)
         d["series"] = str(args.series)
         d["column"] = name
+        d["t_start"] = args.t_start
         print(json.dumps(d))
     else:
-        if res.K == res.K:       # not NaN
-            print(f"{args.series} [{name}]: K = {res.K:.3f} ({res.verdict}; sampled {res.sampling}, "
-                  f"{res.n_used} points)")
-        else:
-            print(f"{args.series} [{name}]: no K: {res.verdict} (sampled {res.sampling}, {res.n_used} points)")
+        cut = f" from t = {args.t_start:g} s" if args.t_start is not None else ""
+        print(f"{args.series} [{name}]: 0-1 test, {res.n_used} points{cut} (sampled {res.sampling})")
+        print(f"  verdict: {res.verdict} (K = {res.K:.3f})" if res.K == res.K else     # NaN: no K
+              f"  verdict: no K: {res.verdict}")
         for note in res.notes:
             print(f"  note: {note}")
     return 0
