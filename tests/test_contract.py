@@ -144,7 +144,7 @@ def test_progress_is_plain_lines_when_stderr_is_not_a_terminal(capsys, tmp_path)
     err = capsys.readouterr().err
     assert rc == 0
     assert "\r" not in err                              # no bar in a log file
-    assert "fe newmark: started (12000 step)" in err and "12000 of 12000 step done" in err
+    assert "fe newmark: started (12000 steps)" in err and "12000 of 12000 steps done" in err
 
 
 def test_progress_is_a_bar_on_a_terminal(monkeypatch):

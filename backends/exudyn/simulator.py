@@ -263,7 +263,9 @@ class ExudynSimulator(Simulator):
 
     # ------------------------------------------------------------------ time integration
     def _simulate(self, settings: RunSettings, progress: bool) -> xr.Dataset:
-        motion, k, sysm = self.prepare(settings)
+        from ...progress import phase
+        with phase(f"exudyn: building the system ({self.model.name}, refine {self.refine})", enabled=progress):
+            motion, k, sysm = self.prepare(settings)
         mbs = sysm.mbs
         tip = self._tool_node(sysm)
         sensors = [mbs.AddSensor(exu.itemInterface.SensorNode(nodeNumber=tip, storeInternal=True, writeToFile=False,
@@ -284,6 +286,7 @@ class ExudynSimulator(Simulator):
             self._watch(sysm, settings, bar)
         try:
             self._solve(mbs, s, 0.0)
+            bar.finish()             # the watch updates at most every 0.2 s: its last came before the end
         finally:
             bar.close()
         data = [np.asarray(mbs.GetSensorStoredData(sn)) for sn in sensors]

@@ -399,6 +399,7 @@ def integrate(sim, settings, motion, phi, acc, progress=False, compiled=True, lo
     _record(rec, 0, run.cm, U[0], run.details(0, U[0], V[0], approach))
     bar = sim.progress(settings, N - 1, enabled=progress and N > 10000)
     run.run(0, N - 1, U, V, A, approach, rec=rec, bar=bar)
+    bar.finish()                # the Python loop reports every 1000 steps
     bar.close()
     info = {"method": settings.method,
             "contact_integrator": "newmark + newton, substeps " + "/".join(map(str, SUBSTEPS))

@@ -323,7 +323,9 @@ class MujocoSimulator(Simulator):
         return dd
 
     def _simulate(self, settings: RunSettings, progress: bool) -> xr.Dataset:
-        r = self.run(settings)
+        from ...progress import phase
+        with phase("mujoco: building the model and choosing the internal step (delivered damping)", enabled=progress):
+            r = self.run(settings)
         out = r.integrate(progress)
         motion = r.motion
         pos, vel, acc = motion.tool()
