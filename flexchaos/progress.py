@@ -88,7 +88,10 @@ class _Bar:
 class _Silent(_Phase):
     def __init__(self, *a, **k):
         self.t0 = None
-        self.n = 0
+        self.n = self.total = 0
+
+    def finish(self):
+        pass
 
     def close(self):
         pass

@@ -27,6 +27,9 @@ def test_phase_lines_have_plural_units_and_finish_reaches_the_total(monkeypatch,
     b.update_to(1961)                 # the last update of a run that reports every 0.2 s of wall time
     b.finish()
     b.close()
+    silent = progress.bar(10, "quiet", enabled=False)      # a run without progress finishes too
+    silent.finish()
+    silent.close()
     one = progress.bar(1, "x", unit="step")
     one.update(1)
     one.close()
