@@ -23,7 +23,10 @@ Three kinds, told apart by ``attrs["kind"]``:
     the rigid motion.
 
 All carry provenance in attrs: ``backend``, ``model_name``, ``model_hash``, ``versions`` and
-``settings`` (JSON strings), ``flexchaos_version``. Files are NetCDF (h5netcdf engine) written
+``settings`` (JSON strings), ``flexchaos_version``; a ``response`` also its run parameters as
+attributes of their own (:data:`RUN_ATTRS`: ``radius`` [m], ``omega`` [rad/s], ``dt``, ``t_end``
+[s] as numbers, ``method``). Every variable and coordinate has ``units`` (numbers) and
+``long_name`` from creation (:func:`set_variable_attrs`), not only once saved. Files are NetCDF (h5netcdf engine) written
 atomically (temporary file + rename) so an interrupted write never leaves a file that reads as
 data.
 """
@@ -104,6 +107,25 @@ def _attrs(kind: str, backend: str, model, settings: Mapping[str, Any], engines=
     }
 
 
+#: run parameters a ``response`` carries as attributes of their own (numbers, and the method's
+#: name) besides the ``settings`` JSON string, with their units; one absent from the run's
+#: settings (e.g. the radius of a motor trajectory) is not written (attributes have no null)
+RUN_ATTRS = {"radius": "m", "omega": "rad/s", "dt": "s", "t_end": "s", "method": None}
+
+
+def set_variable_attrs(ds: xr.Dataset) -> xr.Dataset:
+    """``units`` and ``long_name`` on every variable and coordinate of ``ds`` (in place) where
+    not set: from :data:`VARIABLE_ATTRS`, :data:`UNITS` and :data:`LONG_NAMES`; a variable no
+    table knows gets its name as long_name and no invented unit; strings get no units. The
+    builders below call it, so a Dataset in memory carries what its file will."""
+    for name, da in list(ds.data_vars.items()) + list(ds.coords.items()):
+        units, long_name = VARIABLE_ATTRS.get(name, (UNITS.get(name), LONG_NAMES.get(name, name)))
+        if "units" not in da.attrs and units is not None and da.dtype.kind in "fiu":
+            da.attrs["units"] = units
+        da.attrs.setdefault("long_name", long_name)
+    return ds
+
+
 def response_dataset(time, data: Mapping[str, np.ndarray], *, backend: str, model,
                      settings: Mapping[str, Any], engines=(), extra: Mapping[str, xr.DataArray] | None = None
                      ) -> xr.Dataset:
@@ -126,7 +148,12 @@ def response_dataset(time, data: Mapping[str, np.ndarray], *, backend: str, mode
     for k, v in (extra or {}).items():
         ds[k] = v
     ds.attrs.update(_attrs("response", backend, model, settings, engines))
-    return ds
+    for key, unit in RUN_ATTRS.items():
+        v = settings.get(key)
+        if v is not None:
+            ds.attrs[key] = str(v) if unit is None else float(v)
+    ds.attrs["run_attribute_units"] = ", ".join(f"{k}: {u}" for k, u in RUN_ATTRS.items() if u)
+    return set_variable_attrs(ds)
 
 
 #: The contact quantities of a response with clearance joints, over (time, clearance_joint): the
@@ -217,7 +244,7 @@ def modes_dataset(frequencies_hz, *, backend: str, model, pose, settings: Mappin
                               station_s=("station", np.array([v for _, v in st])))
     ds.attrs.update(_attrs("modes", backend, model, settings, engines))
     ds.attrs["pose"] = json.dumps(jsonable(pose))
-    return ds
+    return set_variable_attrs(ds)
 
 
 def frames_dataset(time, positions, rigid, *, backend: str, model, settings: Mapping[str, Any],
@@ -234,7 +261,7 @@ def frames_dataset(time, positions, rigid, *, backend: str, model, settings: Map
                             ("rigid_y", rig[..., 1], "member point of the rigid motion, plane y")):
         ds[name] = xr.DataArray(arr, dims=("frame", "station"), attrs={"units": "m", "long_name": what})
     ds.attrs.update(_attrs("frames", backend, model, settings, engines))
-    return ds
+    return set_variable_attrs(ds)
 
 
 def settings_of(ds: xr.Dataset) -> dict:
@@ -277,12 +304,8 @@ def cf_basics(ds: xr.Dataset) -> xr.Dataset:
     a variable no table knows gets its name as long_name and no invented unit) and no
     ``_FillValue`` (flexchaos never writes missing values). ``history`` is deterministic (no
     clock time), so identical inputs still give identical bytes."""
-    out = ds.copy()
+    out = set_variable_attrs(ds.copy())
     for name, da in list(out.data_vars.items()) + list(out.coords.items()):
-        units, long_name = VARIABLE_ATTRS.get(name, (UNITS.get(name), LONG_NAMES.get(name, name)))
-        if "units" not in da.attrs and units is not None and da.dtype.kind in "fiu":
-            da.attrs["units"] = units
-        da.attrs.setdefault("long_name", long_name)
         if da.dtype.kind == "f":
             da.encoding["_FillValue"] = None
     a = out.attrs

@@ -67,3 +67,58 @@ def test_identical_inputs_still_give_identical_bytes(fe_robot, tmp_path):
     a = save(fe_robot.modes(n=2), tmp_path / "a.nc").read_bytes()
     b = save(fe_robot.modes(n=2), tmp_path / "b.nc").read_bytes()
     assert a == b
+
+
+def _in_memory(fe_robot):
+    from flexchaos.validation.drawing import motion_frames
+    return {"response": fe_robot.simulate(t_end=0.3), "modes": fe_robot.modes(n=3),
+            "frames": motion_frames(fe_robot, n_frames=3)}
+
+
+def test_in_memory_datasets_carry_the_cf_attributes_from_creation(fe_robot):
+    """long_name was on the variables only, not on the coordinates (time) nor on frequency_hz,
+    until the Dataset was saved: now every variable and coordinate has it at creation, and the
+    file adds nothing to them."""
+    for kind, ds in _in_memory(fe_robot).items():
+        for name, da in list(ds.data_vars.items()) + list(ds.coords.items()):
+            assert "long_name" in da.attrs, (kind, name)
+            if da.dtype.kind in "fiu":
+                assert "units" in da.attrs, (kind, name)
+    ds = _in_memory(fe_robot)["modes"]
+    assert ds.frequency_hz.attrs == {"units": "Hz", "long_name": "natural frequency at the frozen pose"}
+
+
+def _check_run_attrs(ds):
+    import json
+    s = json.loads(ds.attrs["settings"])
+    for key in ("radius", "omega", "dt", "t_end"):
+        assert isinstance(ds.attrs[key], float) and ds.attrs[key] == s[key], key
+    assert ds.attrs["method"] == s["method"]
+    assert ds.attrs["run_attribute_units"] == "radius: m, omega: rad/s, dt: s, t_end: s"
+
+
+def test_the_response_carries_its_run_parameters_as_numbers(fe_robot, tmp_path):
+    ds = fe_robot.simulate(radius=0.04, omega=2.0, t_end=0.3, dt=0.01)
+    _check_run_attrs(ds)
+    assert (ds.attrs["radius"], ds.attrs["omega"], ds.attrs["t_end"]) == (0.04, 2.0, 0.3)
+    back = load(save(ds, tmp_path / "r.nc"))
+    _check_run_attrs(back)
+    netCDF4 = pytest.importorskip("netCDF4")
+    with netCDF4.Dataset(tmp_path / "r.nc") as nc:                 # numbers in the file too, not strings
+        assert float(nc.getncattr("omega")) == 2.0 and not isinstance(nc.getncattr("omega"), str)
+
+
+def test_a_motor_trajectory_has_no_radius_attribute():
+    from flexchaos.backends import create
+    ds = create("fe", "crank_rocker").simulate(t_end=0.01)
+    assert "radius" not in ds.attrs and ds.attrs["omega"] > 0 and ds.attrs["dt"] == 5e-4
+
+
+@pytest.mark.parametrize("backend", [pytest.param("mujoco", marks=pytest.mark.mujoco),
+                                     pytest.param("exudyn", marks=pytest.mark.exudyn)])
+def test_engine_responses_carry_the_run_parameters(backend):
+    pytest.importorskip(backend)
+    from flexchaos.backends import create
+    ds = create(backend, "controllable_robot").simulate(t_end=0.05)
+    _check_run_attrs(ds)
+    assert "long_name" in ds.time.attrs
