@@ -53,7 +53,7 @@ def table(S: dict) -> tuple[float, str]:
           f"**{c['projected_wall_s']:.0f} s = {c['projected_wall_s'] / 60:.1f} min** |")
     print("")
     print(f"The last column runs the sweeps after the serial parts (an upper bound). With the sweeps "
-          f"started early beside the main runs (`--jobs 2`, validation/prefetch.py) and packed perfectly, "
+          f"started early beside the main runs (`--jobs 2`, validation/report/prefetch.py) and packed perfectly, "
           f"the wall time would be {c['projected_wall_s_overlapped']:.0f} s "
           f"({c['projected_wall_s_overlapped'] / 60:.1f} min, a lower bound).")
     print("")

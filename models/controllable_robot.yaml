@@ -121,7 +121,7 @@ publication:
   rosenstein_mle: {x: 0.4036, y: 0.1910, rz: 0.1755, combined: 0.3058}   # paper, Fig. 11 (units not stated)
 references:
   - quantity: frequency_hz
-    mode: 1
+    mode: 1                              # paper: the first mode
     value: 6.84                          # paper: numerical model, Sec. 4.2
     label: "the paper's computed 6.84 Hz"
     source: "paper, Sec. 4.2 (its numerical model at the upright test pose)"
@@ -130,7 +130,7 @@ references:
       exudyn: {rel: 0.025, reason: "exudyn is not calibrated itself: it shares fe's sections, so its tolerance is its tolerance against fe (2 %) plus fe's (0.5 %)"}
       mujoco: {rel: 0.035, reason: "mujoco is not calibrated itself: it shares fe's sections, so its tolerance is its tolerance against fe (3 %) plus fe's (0.5 %)"}
   - quantity: frequency_hz
-    mode: 1
+    mode: 1                              # paper: the first mode
     value: 6.836                         # paper: hammer test, 14 points, Sec. 4.2
     label: "the paper's measured 6.836 Hz"
     source: "paper, Sec. 4.2 (hammer test at the upright test pose, 14 points)"

@@ -191,6 +191,10 @@ def test_the_report_writes_the_engine_files_and_links_them_from_the_linkage_capt
     assert files == {"mujoco": "mujoco_model.xml"}                   # fe has no engine of its own
     assert mujoco.MjModel.from_xml_path(str(tmp_path / "mujoco_model.xml")).nu == 4
     (tmp_path / "figures" / "linkage.png").write_bytes(b"")
-    S = {"model": "controllable_robot", "model_hash": "x", "backends": {"fe": {}, "mujoco": {}}, "exports": files}
+    S = {"model": "controllable_robot", "model_hash": "x", "backends": {"fe": {}, "mujoco": {}}, "exports": files,
+         "paper": {}}                  # the model reproduces the publication: its figure labels
     [(_, label, _, text, links, what)] = captions(S, {"linkage": [tmp_path / "figures" / "linkage.png"]}, tmp_path)
     assert label == "Figs. 1-2" and links == ["mujoco_model.xml"] and what == "Engine files"
+    del S["paper"]                     # a model without it: no paper labels
+    [(_, label, _, text, links, what)] = captions(S, {"linkage": [tmp_path / "figures" / "linkage.png"]}, tmp_path)
+    assert label == "" and "paper" not in text and links == ["mujoco_model.xml"]

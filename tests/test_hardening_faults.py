@@ -85,9 +85,10 @@ def test_unwritable_output_folder_for_simulate_and_schema(tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("")
     rc, _, err = _run(["simulate", "--t-end", "0.5", "--quiet", "--out", str(blocker / "sub" / "r.nc")])
-    assert rc == 2 and f"cannot write {blocker / 'sub' / 'r.nc'}" in err and "Traceback" not in err
+    # the output folder's parent is a file: refused before any work, naming the folder (docs/hardening.md)
+    assert rc == 2 and f"{blocker / 'sub'}" in err and "does not exist" in err and "Traceback" not in err
     rc, _, err = _run(["schema", "--out", str(blocker / "schema.json")])
-    assert rc == 2 and "cannot write" in err and "Traceback" not in err
+    assert rc == 2 and f"{blocker} is not a folder" in err and "Traceback" not in err
     d = tmp_path / "dir.nc"
     d.mkdir()                                         # the output name is a folder
     rc, _, err = _run(["simulate", "--t-end", "0.5", "--quiet", "--out", str(d)])

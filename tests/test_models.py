@@ -40,7 +40,8 @@ def test_bell_crank_split_keeps_table2_mass():
 
 
 def test_every_assumed_number_has_a_reason():
-    """Each line of the model file that sets a number either says 'paper' or carries a comment."""
+    """Each line of the model file that sets a number either says 'paper' or carries a comment (a
+    reference's tolerance carries its reason in its own ``reason`` field)."""
     text = (BUNDLED_DIR / "controllable_robot.yaml").read_text().splitlines()
     for i, line in enumerate(text, 1):
         body = line.split("#")[0]
@@ -49,7 +50,7 @@ def test_every_assumed_number_has_a_reason():
             if key in ("name",):
                 continue
             block = "\n".join(text[max(0, i - 3):i])
-            assert "#" in line or "#" in block, f"line {i} sets a number without a reason: {line!r}"
+            assert "#" in line or "#" in block or "reason: " in body, f"line {i} sets a number without a reason: {line!r}"
 
 
 def test_hash_is_stable_and_content_based():

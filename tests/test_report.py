@@ -9,6 +9,7 @@ from html.parser import HTMLParser
 import pytest
 
 from flexchaos.cli import main
+from flexchaos.errors import FlexchaosError
 from flexchaos.validation.report import run_report
 from flexchaos.validation.tolerances import TOLERANCES, check
 
@@ -170,7 +171,9 @@ def test_unwritable_output_folder(tmp_path, capsys):
     blocker = tmp_path / "file"
     blocker.write_text("")
     assert main(["report", "--backends", "fe", "--out", str(blocker / "sub")]) == 2
-    assert "cannot write to the output folder" in capsys.readouterr().err
+    assert f"{blocker} is not a folder" in capsys.readouterr().err        # refused before any work
+    with pytest.raises(FlexchaosError, match="cannot write to the output folder"):      # from Python
+        run_report("controllable_robot", backends=("fe",), preset="smoke", out=blocker / "sub")
 
 
 def test_run_config_and_backend_override(tmp_path, capsys):

@@ -136,3 +136,16 @@ def test_every_bundled_model_on_every_backend(name, tmp_path):
         A = data["agreement"]
         assert A["rows"] and all((r["tolerance"] is None) == (r["passed"] is None) for r in A["rows"])
         assert all(r["reason"] for r in A["rows"] if r["tolerance"] is not None)
+
+
+def test_report_refuses_a_misspelt_backend_and_preset_at_once(tmp_path, capsys):
+    """Issue 28: an unknown backend name or preset is an error before any work (exit 2, one line),
+    not a skipped backend after minutes; a known but uninstalled backend is still skipped."""
+    rc = main(["report", "--backends", "fe,mujocoo", "--preset", "smoke", "--out", str(tmp_path / "a")])
+    err = capsys.readouterr().err
+    assert rc == 2 and "mujocoo" in err and "registered backends" in err and "Traceback" not in err
+    assert not (tmp_path / "a").exists()
+    rc = main(["report", "--backends", "fe", "--preset", "quik", "--out", str(tmp_path / "b")])
+    assert rc == 2 and "unknown preset" in capsys.readouterr().err
+    rc = main(["report", "--backends", "fe", "--out", str(tmp_path / "no" / "such" / "dir")])
+    assert rc == 2 and not (tmp_path / "no").exists()

@@ -2,12 +2,18 @@
 
 from __future__ import annotations
 
+from ..errors import FlexchaosError
 from .model_cmds import add_model_arg
 
 
 def cmd_report(args):
-    from ..validation.report import run_report
-    backends = [b.strip() for b in args.backends.split(",") if b.strip()]
+    from ..backends import check_names
+    from ..validation.report import PRESETS, run_report
+    from . import check_out_dir
+    backends = check_names(args.backends)      # a misspelt backend is an error at once, not a skip
+    if args.preset not in PRESETS:
+        raise FlexchaosError(f"--preset {args.preset}: unknown preset (choose from {', '.join(PRESETS)})")
+    check_out_dir(args.out, default="out/report")
     summary = run_report(args.model, backends=backends, preset=args.preset, out=args.out, jobs=args.jobs,
                          scheduler=args.scheduler)
     failed = [c for c in summary["checks"] if not c["passed"]]
