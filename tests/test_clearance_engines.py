@@ -341,6 +341,151 @@ def _assert_sample_is_the_simulation(backend, *, min_impacts, check_time=False):
     np.testing.assert_array_equal(rec["impacts"][:, :4], imp)
 
 
+def exudyn_sensor_writes(t0, steps, h, period, chunk=1 << 20):
+    """Step indices at which Exudyn 1.13 writes a sensor with ``sensors.writePeriod = period``
+    over a run of ``steps`` steps of ``h`` from ``t0`` (a pure-Python model of its rule, checked
+    against Exudyn below): the step's time is a running sum of the step size (end time − start
+    time)/steps, a step that would end after the end time ending at it; the write target starts at the start time
+    and grows by the period at every write (never re-based on the time written); a step is
+    written when its time is at least the target − 1e-10 s, and so is the first and the last.
+    The running sums are taken in chunks (numpy's cumulative sum adds in sequence)."""
+    t1 = t0 + steps * h
+    hs = (t1 - t0) / steps
+    writes, target, t, done = [0], t0 + period, t0, 0
+    while done < steps:
+        n = min(chunk, steps - done)
+        ts = np.cumsum(np.r_[t, np.full(n, hs)])[1:]
+        np.minimum(ts, t1, out=ts)
+        while True:
+            j = int(np.searchsorted(ts, target - 1e-10))     # first step with t - target >= -1e-10
+            if j >= n:
+                break
+            writes.append(done + 1 + j)
+            target += period
+        t, done = ts[-1], done + n
+    if writes[-1] != steps:
+        writes.append(steps)
+    return np.array(writes)
+
+
+def _point_mass_writes(t0, steps, h, period):
+    """The steps at which Exudyn itself writes a sensor: a free point mass, generalized-α."""
+    import exudyn as exu
+    from exudyn.itemInterface import MassPoint2D, NodePoint2D, SensorNode
+    mbs = exu.SystemContainer().AddSystem()
+    n = mbs.AddNode(NodePoint2D(referenceCoordinates=[0, 0], initialVelocities=[1.0, 0]))
+    mbs.AddObject(MassPoint2D(mass=1.0, nodeNumber=n))
+    sensor = mbs.AddSensor(SensorNode(nodeNumber=n, storeInternal=True, writeToFile=False,
+                                      outputVariableType=exu.OutputVariableType.Position))
+    times = [t0]
+    mbs.SetPreStepUserFunction(lambda mbs, t: times.append(t) or True)     # every step's end time
+    mbs.Assemble()
+    s = exu.SimulationSettings()
+    s.timeIntegration.startTime, s.timeIntegration.endTime = t0, t0 + steps * h
+    s.timeIntegration.numberOfSteps, s.timeIntegration.verboseMode = steps, 0
+    s.solution.file.write = False
+    s.solution.sensors.writePeriod = period
+    mbs.SolveDynamic(s, solverType=exu.DynamicSolverType.GeneralizedAlpha)
+    written = np.asarray(mbs.GetSensorStoredData(sensor))[:, 0]
+    return np.searchsorted(np.array(times), written), written, np.array(times)
+
+
+#: the sensors' write period the exudyn backend used (a hair shorter than the sample interval)
+OLD_PERIOD_FACTOR = 1.0 - 1e-7
+
+
+@pytest.mark.exudyn
+def test_exudyn_sensor_write_rule_explains_the_long_record_failure():
+    """Why a 1000-revolution record at 3000 rpm (20 s, 1.6e7 internal steps) failed with
+    'sensor samples do not match the sampling grid (worst offset 9.88e-05 s)' while 150
+    revolutions worked: Exudyn's write target grows by the write period from the start time,
+    and the period the backend set, (1 − 1e-7) of the sample interval, made it fall behind the
+    grid by 1e-7 of the elapsed time; once that (with the running time sum's own lead) is
+    h − 1e-10 (after 12.47 s, 9.97e6 steps, at h = 1.25e-6 s), every
+    sample is written one internal step early, and the nearest sample to a grid time is the next
+    one, dt − h = 9.875e-5 s away. The model of the rule (``exudyn_sensor_writes``) is first
+    held to Exudyn's own writes (the same steps and times) where it matters: a period 1e-3 short
+    (a slip within 1000 steps) and a start at 1e4 s (whose running time sum drifts 8e-9 s in
+    2e4 steps)."""
+    need("exudyn")
+    for t0, steps, h, period in [(0.0, 20000, 1e-3, 10e-3 * (1 - 1e-3)), (1e4, 20000, 1.25e-6, 60e-6 * OLD_PERIOD_FACTOR),
+                                 (1.2, 20000, 1.25e-6, 60e-6 * OLD_PERIOD_FACTOR)]:
+        k, written, times = _point_mass_writes(t0, steps, h, period)
+        np.testing.assert_array_equal(written, times[k])                 # every write is a step's time
+        np.testing.assert_array_equal(k, exudyn_sensor_writes(t0, steps, h, period))
+    assert len(np.unique(np.diff(exudyn_sensor_writes(0.0, 20000, 1e-3, 10e-3 * (1 - 1e-3))[:-1]))) == 2   # 10 and 9
+    # the record of the report: 3000 rpm (T = 0.02 s), 200 samples per revolution (dt = 1e-4 s, 80
+    # internal steps of 1.25e-6 s), after 100 revolutions of transient
+    T, h, n = 0.02, 1.25e-6, 80
+    dt = n * h
+    for revs, slips in ((150, False), (1000, True)):
+        w = exudyn_sensor_writes(100 * T, revs * 200 * n, h, dt * OLD_PERIOD_FACTOR)[1:-1]
+        grid = n * np.arange(1, len(w) + 1)
+        early = np.nonzero(w != grid)[0]
+        assert bool(early.size) == slips
+        if slips:
+            assert np.all(w[early] == grid[early] - 1)                  # one internal step early, from here on
+            np.testing.assert_array_equal(early, np.arange(early[0], len(w)))
+            assert grid[early[0]] * h == pytest.approx(12.47, abs=0.01)
+            # 1e-7 of the elapsed steps is h at 1e7; the running time sum, 3e-9 s ahead of k·h by
+            # then, brings the slip 2.6e5 steps earlier
+            assert 0.99e7 < grid[early[0]] <= 1e7
+            # the old check: the first stored time at or after each grid time (less 0.01 h)
+            stamps = 100 * T + np.r_[w, w[-1] + n] * h
+            t = 100 * T + grid * h
+            j = np.searchsorted(stamps, t - 0.01 * h)
+            assert f"{np.abs(stamps[j] - t).max():.3g}" == "9.88e-05"
+
+
+@pytest.mark.exudyn
+def test_exudyn_samples_by_step_count_where_sensor_writes_slip():
+    """simulate() and sample() take their samples by step count (StepSampler), not by Exudyn's
+    sensor write period. The slip of the old period needed the write target h − 1e-10 s behind
+    the grid: 1e7 internal steps at the contact step (above), 1037 samples of 48 steps at
+    h = 1.005e-10 s (the rule's model), where the old code refused both runs ('sensor samples
+    do not match the output grid ... 1.01e-10 s', '... sampling grid ... 4.72e-09 s'). Here
+    they run: 1100 samples exactly on the grid, the sampled run's the simulation's at the
+    sampled steps bit for bit."""
+    need("exudyn")
+    h, n_out = 1.005e-10, 1100
+    dt = 48 * h
+    w = exudyn_sensor_writes(0.0, n_out * 48, h, dt * OLD_PERIOD_FACTOR)[1:-1]
+    assert np.nonzero(w != 48 * np.arange(1, len(w) + 1))[0][0] < n_out     # the old period slips here
+    sim = backends.create("exudyn", load_model("clearance_slider_crank"), contact_step=h)
+    ds = sim.simulate(t_end=n_out * dt, dt=dt)
+    system = sim.dynamical_system(t_end=n_out * dt, dt=dt)
+    assert sim.internal_step(system.settings) == h
+    rec = system.sample(n_out * dt, 1)
+    assert ds.sizes["time"] == n_out + 1 and len(rec["t"]) == n_out
+    np.testing.assert_array_equal(rec["t"], np.arange(1, n_out + 1) * 48 * h)
+    for key in ("ex", "ey", "delta", "fn"):
+        np.testing.assert_array_equal(rec[key][:, 0], ds[f"contact_{key}"].values[1:, 0])
+    assert np.ptp(rec["ex"]) > 0                                     # the journal moves
+
+
+@pytest.mark.slow
+@pytest.mark.exudyn
+def test_exudyn_record_beyond_ten_million_steps_stays_on_the_grid():
+    """The condition of the long-record failure itself: a record of the periodic control over
+    1050 revolutions at 200 output steps of 48 internal steps (1.008e7 steps, 12.6 s; the old
+    write period slipped from step 9.97e6, revolution 1039). Its once-per-revolution samples
+    repeat (the journal on the wall, the same phase every revolution) across the whole record to
+    1e-10 m, where one internal step moves the journal by 8.7e-8 m at that phase (measured).
+    About 6 minutes of CPU."""
+    need("exudyn")
+    from flexchaos.validation.clearance_chaos import PERIODIC
+    T, revs = _period(), 1050
+    dt = T / 200
+    sim = backends.create("exudyn", _rigid_benchmark(PERIODIC))
+    system = sim.dynamical_system(t_end=(revs + 1) * T, dt=dt)
+    assert round(dt / sim.internal_step(system.settings)) == 48
+    rec = system.sample(revs * 200 * dt, 200)
+    e = np.c_[rec["ex"][:, 0], rec["ey"][:, 0]]
+    assert len(e) == revs
+    late = e[20:]                                  # after the transient
+    assert np.abs(late - late[0]).max() < 1e-10
+
+
 @pytest.mark.exudyn
 def test_exudyn_symbolic_contact_force_is_the_python_law():
     """contact_function="symbolic" (backends/contact.py's law in Exudyn's symbolic expressions):

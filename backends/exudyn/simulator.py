@@ -38,6 +38,7 @@ from ..stations import member_stations
 from .build import build_system, clamped_members, rigid_node_states
 
 _CFG = exu.ConfigurationType
+_DISPLACEMENT, _FORCE = exu.OutputVariableType.Displacement, exu.OutputVariableType.Force
 
 
 #: Largest internal step of a model with clearance joints [s] (option ``contact_step``): an
@@ -236,11 +237,7 @@ class ExudynSimulator(Simulator):
         ga.spectralRadius = self.rho_inf
         ga.useIndex2Constraints = False
         s.solution.file.write = False
-        # Exudyn writes at the first step whose time reaches the next write time; with the time's
-        # round-off a sample could slip one internal step late. A period a hair shorter than dt
-        # (drift 2e-3 of a step after 2e4 samples) always hits the step on the output grid.
-        s.solution.sensors.writePeriod = settings.dt * (1.0 - 1e-7)
-        s.solution.sensors.active = True
+        s.solution.sensors.active = False      # outputs are sampled by step count (StepSampler), not by sensors
         s.show.statistics = False
         s.linearSolver.solverType = exu.LinearSolverType.EigenSparse
         return s
@@ -266,17 +263,17 @@ class ExudynSimulator(Simulator):
         motion, k, sysm = self.prepare(settings)
         mbs = sysm.mbs
         tip = self._tool_node(sysm)
-        sensors = [mbs.AddSensor(exu.itemInterface.SensorNode(nodeNumber=tip, storeInternal=True, writeToFile=False,
-                                                              outputVariableType=ov))
-                   for ov in (exu.OutputVariableType.Coordinates, exu.OutputVariableType.Coordinates_t,
-                              exu.OutputVariableType.Coordinates_tt)]
-        # the contacts: e = r_journal − r_bearing and the connector force (the law's, at the
-        # converged state: the user function with the step's approach velocity)
-        sensors += [mbs.AddSensor(exu.itemInterface.SensorObject(objectNumber=c.connector, storeInternal=True,
-                                                                 writeToFile=False, outputVariableType=ov))
-                    for c in sysm.contacts
-                    for ov in (exu.OutputVariableType.Displacement, exu.OutputVariableType.Force)]
-        mbs.Assemble()
+        # the tool node's coordinates, rates and accelerations, and the contacts: e = r_journal −
+        # r_bearing and the connector force (the law's, at the converged state: the user function
+        # with the step's approach velocity), at every output step by step count (StepSampler)
+        outputs = [(mbs.GetNodeOutput, tip, ov) for ov in (exu.OutputVariableType.Coordinates,
+                                                           exu.OutputVariableType.Coordinates_t,
+                                                           exu.OutputVariableType.Coordinates_tt)]
+        outputs += [(mbs.GetObjectOutput, c.connector, ov) for c in sysm.contacts for ov in (_DISPLACEMENT, _FORCE)]
+        per_step = int(round(settings.dt / self.internal_step(settings)))
+        sampler = StepSampler(outputs, per_step, settings.n_steps + 1, first=True)
+        sysm.hooks.insert(0, sampler)
+        sysm.install_hooks()
         s = self.solver_settings(settings)
         long_run = progress and settings.n_steps > 500      # a few seconds of wall time or more
         bar = self.progress(settings, settings.n_steps, enabled=long_run)
@@ -286,11 +283,11 @@ class ExudynSimulator(Simulator):
             self._solve(mbs, s, 0.0)
         finally:
             bar.close()
-        data = [np.asarray(mbs.GetSensorStoredData(sn)) for sn in sensors]
+        data = sampler.finish(settings.n_steps * per_step)
         return self.response(settings, motion, k, sysm, data)
 
     def _tool_node(self, sysm) -> int:
-        """The node whose sensors give the tool point: its beam node, or an unclamped rigid tool
+        """The node whose outputs give the tool point: its beam node, or an unclamped rigid tool
         member's body node (the point follows from the body's pose)."""
         if self.tool_member in sysm.rigid_bodies:
             return sysm.rigid_bodies[self.tool_member][0]
@@ -312,21 +309,11 @@ class ExudynSimulator(Simulator):
 
     def response(self, settings, motion, k, sysm, data) -> xr.Dataset:
         t = settings.time
-        ts = data[0][:, 0]
-        # the sample nearest to each grid time: the solver's time carries round-off, and Exudyn may
-        # add a sample at the very end; a match farther than 1 % of an internal step is an error
-        j = np.clip(np.searchsorted(ts, t), 1, max(ts.size - 1, 1))
-        j = np.where(np.abs(ts[j - 1] - t) <= np.abs(ts[np.minimum(j, ts.size - 1)] - t), j - 1, j)
-        h = self.internal_step(settings)
-        if ts.size < t.size or np.abs(ts[j] - t).max() > 0.01 * h:
-            raise SimulationError(f"exudyn: sensor samples do not match the output grid ({ts.size} samples, "
-                                  f"expected {t.size}; worst offset {np.abs(ts[j] - t).max():.3g} s)")
-        data = [d[j] for d in data]
         extra, contact_info = None, {}
         if sysm.contacts:
             rec = {k: np.zeros((t.size, len(sysm.contacts))) for k in ("ex", "ey", "delta", "fn")}
             for i, c in enumerate(sysm.contacts):
-                e, f = data[3 + 2 * i][:, 1:3], data[4 + 2 * i][:, 1:3]
+                e, f = data[3 + 2 * i][:, :2], data[4 + 2 * i][:, :2]
                 rec["ex"][:, i], rec["ey"][:, i] = e[:, 0], e[:, 1]
                 rec["delta"][:, i] = np.hypot(e[:, 0], e[:, 1]) - c.law.radial
                 rec["fn"][:, i] = np.hypot(f[:, 0], f[:, 1])      # frictionless: the force is normal
@@ -342,8 +329,8 @@ class ExudynSimulator(Simulator):
                             "jacobian": "numerical (Exudyn's, for the user function)"}
         tip = self._tool_node(sysm)
         ref = np.asarray(sysm.mbs.GetNodeParameter(tip, "referenceCoordinates"), float)
-        q = ref + data[0][:, 1:]
-        v, a = data[1][:, 1:], data[2][:, 1:]
+        q = ref + data[0]
+        v, a = data[1], data[2]
         if self.tool_member in sysm.rigid_bodies:
             # the tool point of a rigid body: r = R(φ) (x, 0) from its centre of mass
             member, s_t = parse_point(self.tool)
@@ -386,15 +373,7 @@ class ExudynSimulator(Simulator):
         else:
             f = self.modes(n=2 + 2 * len(sysm.contacts)).frequency_hz.values
             w1 = 2 * np.pi * float(f[f > 1e-3 * f.max()].min())
-        # the contacts' sensors for sample() (inactive in advance(); added before the first solve,
-        # since assembling again would reset the state)
-        sensors = [sysm.mbs.AddSensor(exu.itemInterface.SensorObject(objectNumber=c.connector, storeInternal=True,
-                                                                     writeToFile=False, outputVariableType=ov))
-                   for c in sysm.contacts
-                   for ov in (exu.OutputVariableType.Displacement, exu.OutputVariableType.Force)]
-        if sensors:
-            sysm.mbs.Assemble()
-        return ExudynSystem(self, settings, sysm, w1, sensors)
+        return ExudynSystem(self, settings, sysm, w1)
 
 
 class ExudynSystem:
@@ -409,10 +388,9 @@ class ExudynSystem:
     accelerations are recomputed at each restart). The distance weights are 1 for positions and
     1/ω1 for rates; admissible perturbations lie in the nullspace of the constraint Jacobian."""
 
-    def __init__(self, sim: ExudynSimulator, settings: RunSettings, sysm, omega1: float, sensors=()):
+    def __init__(self, sim: ExudynSimulator, settings: RunSettings, sysm, omega1: float):
         self.sim, self.settings, self.sysm, self.omega1 = sim, settings, sysm, omega1
         self.h = sim.internal_step(settings)     # the clock: self.time stays on the grid k·h (on_grid)
-        self.sensors = list(sensors)
         self.mbs, self.sd = sysm.mbs, sysm.mbs.systemData
         self.n = self.sd.ODE2Size()
         self.nm = 3 * len(sysm.contacts)
@@ -440,7 +418,6 @@ class ExudynSystem:
 
     def advance(self, duration: float) -> None:
         s = self.sim.solver_settings(self.settings, t_start=self.time, duration=float(duration))
-        s.solution.sensors.active = False
         self.sysm.set_time(self.time)
         self.sim._solve(self.mbs, s, self.time)
         self.time = on_grid(self.time + float(duration), self.h)
@@ -453,39 +430,46 @@ class ExudynSystem:
 
     def sample(self, duration: float, every: int) -> dict:
         """Advance by ``duration`` as one solver run (as ``advance``) and sample the contact
-        variables after every ``every`` output steps (``dt`` of the run) from the connectors'
-        sensors, as ``simulate`` records them: a strided response for records too long for one.
+        variables after every ``every`` output steps (``dt`` of the run), as ``simulate`` records
+        them: a strided response for records too long for one. The samples are taken by step
+        count (:class:`StepSampler`), not by Exudyn's sensor write period, whose write times
+        drift against the grid on long runs (docs/exudyn.md, "The clock").
         Returns ``t`` (m,), ``ex``, ``ey``, ``delta``, ``fn`` (m, joints) and ``impacts``, the rows
         (:data:`flexchaos.results.IMPACT_VARS`) of the impacts that started in the span."""
         dt, every = self.settings.dt, int(every)
         steps = int(round(duration / dt))
-        if not self.sensors:
+        cs = self.sysm.contacts
+        if not cs:
             raise SimulationError("exudyn: sample() needs clearance joints (it samples their contact variables)")
         if steps < 1 or abs(steps * dt - duration) > 1e-9 * max(1.0, duration) or every < 1 or steps % every:
             raise SimulationError(f"exudyn: sample({duration}, every={every}) needs a whole number of samples of "
                                   f"{every} output steps of {dt:g} s")
-        m, cs = steps // every, self.sysm.contacts
+        m = steps // every
+        per_step = int(round(dt / self.h))                   # internal steps per output step
         for c in cs:
             c._open = -1                          # impacts are recorded from their start in the span
         n0 = [len(c.impacts) for c in cs]
         s = self.sim.solver_settings(self.settings, t_start=self.time, duration=steps * dt)
-        s.solution.sensors.writePeriod = every * dt * (1.0 - 1e-7)
-        self.sysm.set_time(self.time)
-        self.sim._solve(self.mbs, s, self.time)
+        mbs = self.mbs
+        sampler = StepSampler([(mbs.GetObjectOutput, c.connector, ov) for c in cs for ov in (_DISPLACEMENT, _FORCE)],
+                              every * per_step, m)
+        self.sysm.hooks.insert(0, sampler)      # before the contacts' commit: the force of the step just taken
+        self.sysm.install_hooks()
+        try:
+            self.sysm.set_time(self.time)
+            self.sim._solve(self.mbs, s, self.time)
+            data = sampler.finish(steps * per_step)
+        finally:
+            self.sysm.hooks.remove(sampler)
+            self.sysm.install_hooks()
         t = self.time + every * dt * np.arange(1, m + 1)
         t = np.array([on_grid(v, self.h) for v in t])          # the sample times on the step count's clock
         self.time = on_grid(self.time + steps * dt, self.h)
-        out = {"t": t, **{key: np.zeros((m, len(cs))) for key in ("ex", "ey", "delta", "fn")}}
-        h = self.h
-        for i, c in enumerate(cs):
-            e, f = (np.asarray(self.mbs.GetSensorStoredData(sn)) for sn in self.sensors[2 * i: 2 * i + 2])
-            j = np.clip(np.searchsorted(e[:, 0], t - 0.01 * h), 0, len(e) - 1)
-            if np.abs(e[j, 0] - t).max() > 0.01 * h:
-                raise SimulationError(f"exudyn: sensor samples do not match the sampling grid (worst offset "
-                                      f"{np.abs(e[j, 0] - t).max():.3g} s)")
-            out["ex"][:, i], out["ey"][:, i] = e[j, 1], e[j, 2]
-            out["delta"][:, i] = np.hypot(e[j, 1], e[j, 2]) - c.law.radial
-            out["fn"][:, i] = np.hypot(f[j, 1], f[j, 2])
+        e = np.stack([d[:, :2] for d in data[0::2]], axis=1)           # (m, joints, 2)
+        f = np.stack([d[:, :2] for d in data[1::2]], axis=1)
+        out = {"t": t, "ex": e[:, :, 0], "ey": e[:, :, 1],
+               "delta": np.hypot(e[:, :, 0], e[:, :, 1]) - np.array([c.law.radial for c in cs]),
+               "fn": np.hypot(f[:, :, 0], f[:, :, 1])}
         rows = [row for c, k in zip(cs, n0) for row in c.impacts[k:]]
         out["impacts"] = np.array(sorted(rows, key=lambda r: r[1]), float).reshape(-1, 6)
         self._check()
@@ -523,3 +507,59 @@ class ExudynSystem:
             N = N.T
         z = np.zeros_like(N)
         return np.block([[N, z], [z, N], [np.zeros((self.nm + 1, 2 * N.shape[1]))]])
+
+
+class StepSampler:
+    """Outputs of one solver run at every ``stride``-th internal step, by step count: a pre-step
+    hook (Exudyn calls it before every step, when the state is the converged state of the step
+    before; installed before the contacts' commit, so a connector's force is the user
+    function's with the memory of the step just taken, as a sensor at the step's end reads it)
+    and :meth:`finish` for the run's last state. ``outputs``: (read, item, output variable)
+    with ``read`` ``mbs.GetNodeOutput`` or ``mbs.GetObjectOutput``; ``first``: the run's start
+    state is a sample too (``simulate``'s t = 0).
+
+    Exudyn's sensors write at the first step whose time reaches a write target that starts at
+    the run's start time and grows by the write period at every write (a running sum, not reset
+    to the write's time; the step's time is a running sum of step sizes too). A period a hair
+    shorter than the sample interval (1 − 1e-7 of it, so that round-off never made a sample
+    late) let the target fall behind the grid by 1e-7 of the elapsed time, a whole internal step
+    after 1e7 steps (12.5 s at the contact step 1.25e-6 s): from there on every sample was the
+    step before its grid time. Counting steps has no such limit. A step Exudyn retries (a
+    smaller step after a failed Newton iteration) is called again with an earlier end time
+    from the same state and is not counted; a run that took another number of steps than
+    planned is refused (its samples would be off the grid)."""
+
+    def __init__(self, outputs, stride: int, m: int, first: bool = False):
+        self.outputs, self.stride, self.first = list(outputs), int(stride), bool(first)
+        self.data = [None] * len(self.outputs)
+        self.m, self.steps, self.taken, self.last = int(m), 0, 0, -math.inf
+
+    def __call__(self, mbs, t):
+        if t <= self.last:                   # the same step again, shorter: the same state
+            return
+        self.last = t
+        if self.steps % self.stride == 0 and (self.steps or self.first):
+            self._take()
+        self.steps += 1
+
+    def _take(self):
+        i = self.taken
+        if i < self.m:
+            for j, (read, item, ov) in enumerate(self.outputs):
+                v = read(item, ov)
+                if self.data[j] is None:
+                    self.data[j] = np.zeros((self.m, len(v)))
+                self.data[j][i] = v
+        self.taken += 1
+
+    def finish(self, planned: int) -> list:
+        """After the run: its last state is the last sample; every planned step taken once.
+        Returns one array (samples, values) per output."""
+        if self.steps != planned:
+            raise SimulationError(f"exudyn: the solver took {self.steps} steps where {planned} of h were planned "
+                                  "(it shortened a step after a failed Newton iteration): the samples would be off "
+                                  "the grid")
+        self._take()
+        if self.taken != self.m:
+            raise SimulationError(f"exudyn: {self.taken} samples taken, {self.m} expected")
+        return self.data
