@@ -184,10 +184,12 @@ def test_the_dynamical_system_gives_the_journal_offset(backend):
 
 @pytest.mark.exudyn
 def test_exudyn_refuses_friction_naming_the_joint():
+    """When the backend is created (it was at simulate(), after planning and building), as
+    docs/clearance.md says."""
     need("exudyn")
     m = loose_slider_crank(5e-4, 6.95e10, joint=1, friction=0.1, journal_radius=0.005)
     with pytest.raises(UnsupportedFeature, match=r"clearance joint 'crank_pin' has friction 0.1"):
-        backends.create("exudyn", m).simulate(t_end=1e-4, dt=1e-5)
+        backends.create("exudyn", m)
 
 
 @pytest.mark.exudyn
@@ -533,10 +535,13 @@ def test_exudyn_symbolic_contact_force_is_the_python_law():
 @pytest.mark.exudyn
 def test_exudyn_refuses_what_the_rigid_body_cannot_carry():
     """Friction on the all-rigid benchmark's clearance (named with its coefficient) and a weld
-    (``rigid`` joint) to an unclamped rigid member are refused, not built otherwise."""
+    (``rigid`` joint) to an unclamped rigid member are refused when the backend is created (the
+    friction was refused only at simulate()), not built otherwise; friction 0 builds."""
     need("exudyn")
-    with pytest.raises(UnsupportedFeature, match=r"clearance joint 'slider' has friction 0.1"):
-        backends.create("exudyn", _rigid_benchmark({"friction": 0.1})).simulate(t_end=1e-4, dt=1e-5)
+    with pytest.raises(UnsupportedFeature, match=r"backend 'exudyn' cannot build model 'clearance_slider_crank': "
+                                                 r"clearance joint 'slider' has friction 0.1: the friction's moments"):
+        backends.create("exudyn", _rigid_benchmark({"friction": 0.1}))    # up front, not at simulate
+    backends.create("exudyn", _rigid_benchmark({"friction": 0.0}))
     d = load_model("clearance_slider_crank").model_dump(mode="json")
     d["members"].append({"name": "arm", "length": 0.05, "mass": 0.1, "rigid": True})
     d["linkage"]["joints"].append({"name": "weld", "type": "rigid", "a": "rod.end", "b": "arm.start", "angle_deg": 90.0})

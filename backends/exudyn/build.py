@@ -224,6 +224,20 @@ class Clearance:
         self.restore(approach, delta, rate)
 
 
+def friction_refusal(model: RobotModel) -> str | None:
+    """Why this backend does not build ``model``'s clearance friction, naming every clearance joint
+    with friction > 0 and its coefficient (None if all are frictionless): the law's moments,
+    −R_j F_t on the journal and (R_j + c) F_t on the bearing, need the two sides' rotations and
+    a torque on them, which the position connector (``ObjectConnectorCartesianSpringDamper``)
+    does not carry."""
+    rough = [j for j in model.clearance_joints() if j.clearance.friction > 0]
+    if not rough:
+        return None
+    return (", ".join(f"clearance joint {j.name!r} has friction {j.clearance.friction:g}" for j in rough)
+            + ": the friction's moments need the journal's and the bearing's rotation, which the position connector "
+              "of this backend does not carry; only frictionless clearances are built")
+
+
 def rigid_node_states(model, linkage, lmotion, stations) -> dict:
     """Rigid nodal coordinates [x, y, x′, y′] (slope = unit tangent), their rates and
     accelerations at every member station on the motion's time grid: member -> 3 arrays
@@ -257,6 +271,9 @@ def build_system(model: RobotModel, linkage, motion, *, refine: int = 2, motor_o
     motion relative to the rigid one; None damps absolute velocities. ``contact_function``: the
     clearance connectors' force as the Python user function (``"python"``) or as the same law in
     Exudyn's symbolic expressions (``"symbolic"``, :meth:`Clearance.use_symbolic`)."""
+    why = friction_refusal(model)
+    if why:
+        raise UnsupportedFeature(f"exudyn: {why}")
     SC = exu.SystemContainer()
     mbs = SC.AddSystem()
     sysm = System(SC, mbs)
@@ -328,10 +345,6 @@ def build_system(model: RobotModel, linkage, motion, *, refine: int = 2, motor_o
         return mbs.AddMarker(eii.MarkerBodyPosition(bodyNumber=ground, localPosition=[p[0], p[1], 0.0]))
 
     def add_clearance(j, bearing_marker, journal_marker):
-        if j.clearance.friction > 0:
-            raise UnsupportedFeature(f"exudyn: clearance joint {j.name!r} has friction {j.clearance.friction:g}: its "
-                                     "moments need the journal's and the bearing's rotation, which the position "
-                                     "connector of this backend does not carry; only frictionless clearances are built")
         c = Clearance(j.name, ContactLaw.from_clearance(j.clearance))
         c.index = len(sysm.contacts)
         c.connector = mbs.AddObject(eii.ObjectConnectorCartesianSpringDamper(

@@ -35,7 +35,7 @@ from ...results import contact_variables, modes_dataset, response_dataset
 from ..base import DIVERGENCE_BOUND, RunSettings, Simulator
 from ..damping import delivered
 from ..stations import member_stations
-from .build import build_system, clamped_members, rigid_node_states
+from .build import build_system, clamped_members, friction_refusal, rigid_node_states
 
 _CFG = exu.ConfigurationType
 _DISPLACEMENT, _FORCE = exu.OutputVariableType.Displacement, exu.OutputVariableType.Force
@@ -102,6 +102,9 @@ class ExudynSimulator(Simulator):
                          **({"divergence_bound": float(divergence_bound)} if divergence_bound != DIVERGENCE_BOUND else {}),
                          **({"contact_step": float(contact_step)} if model.clearance_joints() else {}),
                          **({"contact_function": contact_function} if contact_function != "python" else {}))
+        why = friction_refusal(model)      # up front, as the base class refuses undeclared features
+        if why:
+            raise UnsupportedFeature(f"backend 'exudyn' cannot build model {model.name!r}: {why}")
         if contact_function not in ("python", "symbolic"):
             raise SimulationError(f"exudyn: contact_function must be 'python' or 'symbolic', got {contact_function!r}")
         self.contact_function = contact_function
