@@ -649,6 +649,51 @@ def test_exudyn_clock_is_the_step_count(monkeypatch):
     np.testing.assert_array_equal(rec["t"], (160 * n + 4 * n * np.arange(1, 11)) * h)
 
 
+@pytest.mark.exudyn
+def test_exudyn_clock_is_the_step_count_where_exudyns_time_drifts(monkeypatch):
+    """The motor angles are read at the step count times h however far Exudyn's own time has
+    drifted, and the run ends after its steps: a run from t = 1e5 s (the table read at the grid
+    point nearest t − 1e5 s: the planned motion), where the running sum of steps loses 4e-12 s a
+    step, 0.01 h within 3000 steps (from there the 0.01 h window of ``on_grid`` gave Exudyn's
+    time back; the same happens after 40 s of one run from t = 0 and after 5 s from t = 100 s),
+    and 1.6e-8 s by the end, so that Exudyn took one more step of that length. Every time the
+    table is read at is k·h exactly, one per step, and the journal's offset at the end is the
+    run's from t = 0 to 1e-9 m (measured 1.8e-11 m: Exudyn's step (end − start)/steps is h to
+    1.5e-9 at 1e5 s; the old clock, 2.9e-7 m)."""
+    need("exudyn")
+    import math
+    from flexchaos.backends.exudyn import simulator as S
+    from flexchaos.validation.clearance_chaos import PERIODIC
+    model = _rigid_benchmark(PERIODIC)
+    T = 2 * math.pi / model.trajectory.omega
+    sim = backends.create("exudyn", model)
+    shifted, plain = (sim.dynamical_system(t_end=T / 2, dt=T / 200) for _ in range(2))
+    h = shifted.h
+    n = round(T / 200 / h)
+    k0 = round(1e5 / h)
+    x = shifted.get_state()
+    x[-1] = k0 * h
+    shifted.set_state(x)
+    seen = []
+    real = S.Hermite.__call__
+
+    def logged(self, t):
+        if t > 1.0:
+            seen.append(t)
+            t = (round(t / h) - k0) * h
+        return real(self, t)
+    monkeypatch.setattr(S.Hermite, "__call__", logged)
+    shifted.advance(84 * n * h)
+    monkeypatch.undo()
+    plain.advance(84 * n * h)
+    seen = np.array(seen)
+    assert seen.size >= 84 * n
+    k = np.round(seen / h)
+    np.testing.assert_array_equal(k, k0 + np.arange(k.size))           # one reading per step, in order
+    np.testing.assert_array_equal(seen, k * h)
+    np.testing.assert_allclose(shifted.offset(), plain.offset(), rtol=0, atol=1e-9)
+
+
 @pytest.mark.mujoco
 def test_mujoco_clock_is_the_step_count_whatever_the_blocks():
     """The run's clock (from which the servo references are computed) is the step count times h:

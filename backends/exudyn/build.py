@@ -92,18 +92,24 @@ class System:
     set_time: object = lambda t: None                   # updates time-dependent loads for a restart at t
     contacts: list = field(default_factory=list)        # Clearance per clearance joint
     hooks: list = field(default_factory=list)           # callables (mbs, t) run before every step
+    clock: object = None        # (t) -> (the coming step's end time, go on after it), see simulator.StepClock
 
     def install_hooks(self) -> None:
         """One pre-step user function running every hook (the αM·v_rigid force, the contacts'
-        commit, the progress bar)."""
+        commit, the progress bar) with the coming step's end time on ``clock`` (Exudyn's time
+        without one), and stopping the run after the step when the clock says so."""
         hooks = list(self.hooks)
-        if not hooks:
+        if not hooks and self.clock is None:
             return
+        clock = self.clock
 
         def pre_step(mbs, t):
+            go = True
+            if clock is not None:
+                t, go = clock(t)
             for h in hooks:
                 h(mbs, t)
-            return True
+            return go
         self.mbs.SetPreStepUserFunction(pre_step)
 
     def node_of(self, ref: str) -> int:

@@ -48,6 +48,45 @@ _DISPLACEMENT, _FORCE = exu.OutputVariableType.Displacement, exu.OutputVariableT
 CONTACT_STEP = 1.25e-6
 
 
+class StepClock:
+    """The time of a run's steps: the step count times h (what the motor table, the αM·v_rigid
+    force, the impact table and the samples are read at), and the run's end after its planned
+    number of steps.
+
+    Exudyn's solver time is a running sum of step sizes and drifts off the grid: 4e-12 s after
+    4e5 steps of 1.25e-6 s from t = 0, 5e-9 s after 1.6e7, 1.25e-8 s (0.01 h) after 40 s of
+    one run, and already after 5 s of a run from t = 100 s (the sum's round-off grows with the
+    time). Exudyn ends a run at the first step whose time is within 1e-10 s of the end time, so a
+    sum behind the grid by more adds a step of that lag; the clock ends it after its steps
+    instead (the pre-step function's False: the step is taken, then the run stops). A step
+    Exudyn retries shorter (after a failed Newton iteration: the same start, an earlier end
+    time) puts the run off its grid: from there on the clock is Exudyn's time and the run ends
+    at Exudyn's end time, as a run starting off the grid does, and a solve the clock was not
+    started for (``start``: ``ExudynSimulator._solve`` starts it). A sum ahead of the grid
+    shortens the run's last step by its lead (Exudyn ends that step at the end time: 5e-9 s of
+    1.25e-6 after 20 s from t = 0); that is left as it was."""
+
+    def __init__(self, h: float):
+        self.h = float(h)
+        self.k, self.left, self.last, self.exact = 0, 0, -math.inf, False
+
+    def start(self, t: float, steps: int, duration: float) -> None:
+        """A run of ``steps`` steps over ``duration`` from ``t``."""
+        self.k, self.left, self.last = round(t / self.h), int(steps), float(t)
+        self.exact = (abs(t - self.k * self.h) <= 0.01 * self.h and abs(steps * self.h - duration) <= 0.01 * self.h)
+
+    def __call__(self, t: float):
+        """Exudyn's end time of the coming step -> (its time on the clock, go on after it)."""
+        if t <= self.last:
+            self.exact = False
+        self.last = t
+        if not self.exact:
+            return t, True
+        self.k += 1
+        self.left -= 1
+        return self.k * self.h, self.left > 0
+
+
 def on_grid(t: float, h: float) -> float:
     """``t`` on the grid of internal steps, k·h, when it is within round-off of a grid point.
 
@@ -214,9 +253,11 @@ class ExudynSimulator(Simulator):
             if relative:
                 mbs.SetObjectParameter(obj, "forceVector", row[n_m:])
 
-        # Exudyn calls the pre-step function with the end time of the coming step; the hooks
-        # also commit the clearance contacts' impact memory (from the state at the step's start)
+        # Exudyn calls the pre-step function with the end time of the coming step (on the step
+        # count's clock, StepClock); the hooks also commit the clearance contacts' impact memory
+        # (from the state at the step's start)
         sysm.hooks.append(lambda mbs_, t: set_time(t))
+        sysm.clock = StepClock(h)
         sysm.install_hooks()
         for c in sysm.contacts:
             c.h = self.internal_step(settings)
@@ -245,7 +286,10 @@ class ExudynSimulator(Simulator):
         s.linearSolver.solverType = exu.LinearSolverType.EigenSparse
         return s
 
-    def _solve(self, mbs, s, t_from: float):
+    def _solve(self, sysm, s, t_from: float):
+        """Run Exudyn's solver with settings ``s`` from ``t_from``, on the system's step clock."""
+        mbs, ti = sysm.mbs, s.timeIntegration
+        sysm.clock.start(t_from, ti.numberOfSteps, ti.endTime - ti.startTime)
         exu.config.printToConsole = False   # Exudyn's console messages; failures become our errors below
         try:
             ok = mbs.SolveDynamic(s, solverType=exu.DynamicSolverType.GeneralizedAlpha, updateInitialValues=True)
@@ -283,7 +327,7 @@ class ExudynSimulator(Simulator):
         if long_run:
             self._watch(sysm, settings, bar)
         try:
-            self._solve(mbs, s, 0.0)
+            self._solve(sysm, s, 0.0)
         finally:
             bar.close()
         data = sampler.finish(settings.n_steps * per_step)
@@ -422,7 +466,7 @@ class ExudynSystem:
     def advance(self, duration: float) -> None:
         s = self.sim.solver_settings(self.settings, t_start=self.time, duration=float(duration))
         self.sysm.set_time(self.time)
-        self.sim._solve(self.mbs, s, self.time)
+        self.sim._solve(self.sysm, s, self.time)
         self.time = on_grid(self.time + float(duration), self.h)
         self._check()
 
@@ -460,7 +504,7 @@ class ExudynSystem:
         self.sysm.install_hooks()
         try:
             self.sysm.set_time(self.time)
-            self.sim._solve(self.mbs, s, self.time)
+            self.sim._solve(self.sysm, s, self.time)
             data = sampler.finish(steps * per_step)
         finally:
             self.sysm.hooks.remove(sampler)
