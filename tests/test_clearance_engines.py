@@ -650,16 +650,17 @@ def test_exudyn_clock_is_the_step_count(monkeypatch):
 
 
 @pytest.mark.exudyn
-def test_exudyn_clock_is_the_step_count_where_exudyns_time_drifts(monkeypatch):
+@pytest.mark.parametrize("t0", [1e4, 1e5], ids=["last-step-cut", "extra-step"])
+def test_exudyn_clock_is_the_step_count_where_exudyns_time_drifts(monkeypatch, t0):
     """The motor angles are read at the step count times h however far Exudyn's own time has
-    drifted, and the run ends after its steps: a run from t = 1e5 s (the table read at the grid
-    point nearest t − 1e5 s: the planned motion), where the running sum of steps loses 4e-12 s a
-    step, 0.01 h within 3000 steps (from there the 0.01 h window of ``on_grid`` gave Exudyn's
-    time back; the same happens after 40 s of one run from t = 0 and after 5 s from t = 100 s),
-    and 1.6e-8 s by the end, so that Exudyn took one more step of that length. Every time the
-    table is read at is k·h exactly, one per step, and the journal's offset at the end is the
-    run's from t = 0 to 1e-9 m (measured 1.8e-11 m: Exudyn's step (end − start)/steps is h to
-    1.5e-9 at 1e5 s; the old clock, 2.9e-7 m)."""
+    drifted, and the run is its planned steps of h: 4032 steps from t0 (the table read at the
+    grid point nearest t − t0: the planned motion), where the running sum of steps gains 4e-13 s
+    a step (t0 = 1e4 s: Exudyn cut the last step short by 1.7e-9 s, while the motor turned a
+    whole step's angle in it) or loses 4e-12 s (1e5 s: 0.01 h within 3000 steps, from where the
+    0.01 h window of ``on_grid`` gave Exudyn's time back, and 2e-8 s by the end, so that Exudyn
+    added a step of that length). Every time the table is read at is k·h exactly, one per step,
+    and the journal's offset at the end is the run's from t = 0 to 1e-10 m (measured 2e-12 and
+    7e-12 m; the old clock and end: 2.4e-8 and 2.9e-7 m)."""
     need("exudyn")
     import math
     from flexchaos.backends.exudyn import simulator as S
@@ -670,7 +671,7 @@ def test_exudyn_clock_is_the_step_count_where_exudyns_time_drifts(monkeypatch):
     shifted, plain = (sim.dynamical_system(t_end=T / 2, dt=T / 200) for _ in range(2))
     h = shifted.h
     n = round(T / 200 / h)
-    k0 = round(1e5 / h)
+    k0 = round(t0 / h)
     x = shifted.get_state()
     x[-1] = k0 * h
     shifted.set_state(x)
@@ -687,11 +688,11 @@ def test_exudyn_clock_is_the_step_count_where_exudyns_time_drifts(monkeypatch):
     monkeypatch.undo()
     plain.advance(84 * n * h)
     seen = np.array(seen)
-    assert seen.size >= 84 * n
+    assert seen.size == 84 * n + 1                                   # the restart's reading, then one per step
     k = np.round(seen / h)
-    np.testing.assert_array_equal(k, k0 + np.arange(k.size))           # one reading per step, in order
+    np.testing.assert_array_equal(k, k0 + np.arange(k.size))
     np.testing.assert_array_equal(seen, k * h)
-    np.testing.assert_allclose(shifted.offset(), plain.offset(), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(shifted.offset(), plain.offset(), rtol=0, atol=1e-10)
 
 
 @pytest.mark.mujoco

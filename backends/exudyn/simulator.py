@@ -56,35 +56,40 @@ class StepClock:
     Exudyn's solver time is a running sum of step sizes and drifts off the grid: 4e-12 s after
     4e5 steps of 1.25e-6 s from t = 0, 5e-9 s after 1.6e7, 1.25e-8 s (0.01 h) after 40 s of
     one run, and already after 5 s of a run from t = 100 s (the sum's round-off grows with the
-    time). Exudyn ends a run at the first step whose time is within 1e-10 s of the end time, so a
-    sum behind the grid by more adds a step of that lag; the clock ends it after its steps
-    instead (the pre-step function's False: the step is taken, then the run stops). A step
-    Exudyn retries shorter (after a failed Newton iteration: the same start, an earlier end
-    time) puts the run off its grid: from there on the clock is Exudyn's time and the run ends
-    at Exudyn's end time, as a run starting off the grid does, and a solve the clock was not
-    started for (``start``: ``ExudynSimulator._solve`` starts it). A sum ahead of the grid
-    shortens the run's last step by its lead (Exudyn ends that step at the end time: 5e-9 s of
-    1.25e-6 after 20 s from t = 0); that is left as it was."""
+    time). And Exudyn ends a run at its end time: a step that would end after it is cut short
+    there (by the sum's lead: the motor then turned a step's angle in a shorter step, a jolt
+    that moved the periodic control's journal by 3.5e-8 m at the end of 1.008e7 steps), and a
+    sum behind the grid by more than 1e-10 s adds a step of that lag. So ``_solve`` asks Exudyn
+    for one step more than planned and the clock ends the run after the planned steps (the
+    pre-step function's False: the step is taken, then the run stops); every step is one of the
+    plan. A step Exudyn retries shorter (after a failed Newton iteration: the same start, an
+    earlier end time) puts the run off its grid: from there on the clock is Exudyn's time and
+    the run ends after the step that reaches the planned end. A run starting off the grid k·h,
+    or whose steps are not h, has Exudyn's time and its planned steps. A solve the clock was not
+    started for (``start``) runs on Exudyn's time and end time."""
 
     def __init__(self, h: float):
         self.h = float(h)
-        self.k, self.left, self.last, self.exact = 0, 0, -math.inf, False
+        self.k, self.left, self.last, self.end = 0, 0, -math.inf, math.inf
+        self.grid = self.counting = False
+        self.retried = False
 
     def start(self, t: float, steps: int, duration: float) -> None:
-        """A run of ``steps`` steps over ``duration`` from ``t``."""
-        self.k, self.left, self.last = round(t / self.h), int(steps), float(t)
-        self.exact = (abs(t - self.k * self.h) <= 0.01 * self.h and abs(steps * self.h - duration) <= 0.01 * self.h)
+        """A run of ``steps`` equal steps over ``duration`` from ``t``."""
+        self.k, self.left, self.last, self.end = round(t / self.h), int(steps), float(t), float(t) + float(duration)
+        self.grid = abs(t - self.k * self.h) <= 0.01 * self.h and abs(steps * self.h - duration) <= 0.01 * self.h
+        self.counting, self.retried = True, False
 
     def __call__(self, t: float):
         """Exudyn's end time of the coming step -> (its time on the clock, go on after it)."""
-        if t <= self.last:
-            self.exact = False
+        if t <= self.last and self.counting:        # the same step again, shorter
+            self.counting, self.retried = False, True
         self.last = t
-        if not self.exact:
-            return t, True
+        if not self.counting:
+            return t, t < self.end - 1e-10 if self.retried else True
         self.k += 1
         self.left -= 1
-        return self.k * self.h, self.left > 0
+        return (self.k * self.h if self.grid else t), self.left > 0
 
 
 def on_grid(t: float, h: float) -> float:
@@ -289,7 +294,9 @@ class ExudynSimulator(Simulator):
     def _solve(self, sysm, s, t_from: float):
         """Run Exudyn's solver with settings ``s`` from ``t_from``, on the system's step clock."""
         mbs, ti = sysm.mbs, s.timeIntegration
-        sysm.clock.start(t_from, ti.numberOfSteps, ti.endTime - ti.startTime)
+        n, duration = ti.numberOfSteps, ti.endTime - ti.startTime
+        sysm.clock.start(t_from, n, duration)
+        ti.numberOfSteps, ti.endTime = n + 1, ti.startTime + duration * (n + 1) / n    # the clock ends it after n
         exu.config.printToConsole = False   # Exudyn's console messages; failures become our errors below
         try:
             ok = mbs.SolveDynamic(s, solverType=exu.DynamicSolverType.GeneralizedAlpha, updateInitialValues=True)
@@ -466,8 +473,8 @@ class ExudynSystem:
     def advance(self, duration: float) -> None:
         s = self.sim.solver_settings(self.settings, t_start=self.time, duration=float(duration))
         self.sysm.set_time(self.time)
-        self.sim._solve(self.sysm, s, self.time)
-        self.time = on_grid(self.time + float(duration), self.h)
+        t = self.sim._solve(self.sysm, s, self.time)
+        self.time = t if self.sysm.clock.retried else on_grid(self.time + float(duration), self.h)
         self._check()
 
     def _check(self) -> None:
