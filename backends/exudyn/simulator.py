@@ -251,17 +251,20 @@ class ExudynSimulator(Simulator):
 
         h = self.internal_step(settings)
 
-        def set_time(t):
-            row = table(on_grid(t, h))
+        def at(t):
+            row = table(t)
             for c, th0, i in connectors:
                 mbs.SetObjectParameter(c, "offset", float(row[i]) - th0)
             if relative:
                 mbs.SetObjectParameter(obj, "forceVector", row[n_m:])
 
+        def set_time(t):            # a restart at t (its initial accelerations)
+            at(on_grid(t, h))
+
         # Exudyn calls the pre-step function with the end time of the coming step (on the step
         # count's clock, StepClock); the hooks also commit the clearance contacts' impact memory
         # (from the state at the step's start)
-        sysm.hooks.append(lambda mbs_, t: set_time(t))
+        sysm.hooks.append(lambda mbs_, t: at(t))
         sysm.clock = StepClock(h)
         sysm.install_hooks()
         for c in sysm.contacts:
