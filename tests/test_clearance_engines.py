@@ -472,8 +472,10 @@ def test_exudyn_record_beyond_ten_million_steps_stays_on_the_grid():
     1050 revolutions at 200 output steps of 48 internal steps (1.008e7 steps, 12.6 s; the old
     write period slipped from step 9.97e6, revolution 1039). Its once-per-revolution samples
     repeat (the journal on the wall, the same phase every revolution) across the whole record to
-    1e-10 m, where one internal step moves the journal by 8.7e-8 m at that phase (measured).
-    About 6 minutes of CPU."""
+    1e-10 m, where one internal step moves the journal by 8.7e-8 m at that phase (measured). The
+    run's last state was the one off (3.5e-8 m) until every step was one of the plan (Exudyn cut
+    the last short by its time sum's lead, 2.6e-9 s, while the motor turned a step's angle in
+    it: StepClock). About 11 minutes on the shared machine."""
     need("exudyn")
     from flexchaos.validation.clearance_chaos import PERIODIC
     T, revs = _period(), 1050

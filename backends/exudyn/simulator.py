@@ -490,7 +490,7 @@ class ExudynSystem:
         variables after every ``every`` output steps (``dt`` of the run), as ``simulate`` records
         them: a strided response for records too long for one. The samples are taken by step
         count (:class:`StepSampler`), not by Exudyn's sensor write period, whose write times
-        drift against the grid on long runs (docs/exudyn.md, "The clock").
+        drift against the grid on long runs (docs/exudyn.md, "The samples").
         Returns ``t`` (m,), ``ex``, ``ey``, ``delta``, ``fn`` (m, joints) and ``impacts``, the rows
         (:data:`flexchaos.results.IMPACT_VARS`) of the impacts that started in the span."""
         dt, every = self.settings.dt, int(every)
