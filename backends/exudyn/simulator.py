@@ -35,9 +35,10 @@ from ...results import contact_variables, modes_dataset, response_dataset
 from ..base import DIVERGENCE_BOUND, RunSettings, Simulator
 from ..damping import delivered
 from ..stations import member_stations
-from .build import build_system, clamped_members, rigid_node_states
+from .build import build_system, clamped_members, friction_refusal, rigid_node_states
 
 _CFG = exu.ConfigurationType
+_DISPLACEMENT, _FORCE = exu.OutputVariableType.Displacement, exu.OutputVariableType.Force
 
 
 #: Largest internal step of a model with clearance joints [s] (option ``contact_step``): an
@@ -45,6 +46,50 @@ _CFG = exu.ConfigurationType
 #: slider-crank with the benchmark's clearance, 2.5e-6 s (4 internal steps of 1e-5 s) gives 0.583
 #: of the time in free flight, 1.25e-6 s 0.524, fe 0.466-0.537 (docs/clearance.md).
 CONTACT_STEP = 1.25e-6
+
+
+class StepClock:
+    """The time of a run's steps: the step count times h (what the motor table, the αM·v_rigid
+    force, the impact table and the samples are read at), and the run's end after its planned
+    number of steps.
+
+    Exudyn's solver time is a running sum of step sizes and drifts off the grid: 4e-12 s after
+    4e5 steps of 1.25e-6 s from t = 0, 5e-9 s after 1.6e7, 1.25e-8 s (0.01 h) after 40 s of
+    one run, and already after 5 s of a run from t = 100 s (the sum's round-off grows with the
+    time). And Exudyn ends a run at its end time: a step that would end after it is cut short
+    there (by the sum's lead: the motor then turned a step's angle in a shorter step, a jolt
+    that moved the periodic control's journal by 3.5e-8 m at the end of 1.008e7 steps), and a
+    sum behind the grid by more than 1e-10 s adds a step of that lag. So ``_solve`` asks Exudyn
+    for one step more than planned and the clock ends the run after the planned steps (the
+    pre-step function's False: the step is taken, then the run stops); every step is one of the
+    plan. A step Exudyn retries shorter (after a failed Newton iteration: the same start, an
+    earlier end time) puts the run off its grid: from there on the clock is Exudyn's time and
+    the run ends after the step that reaches the planned end. A run starting off the grid k·h,
+    or whose steps are not h, has Exudyn's time and its planned steps. A solve the clock was not
+    started for (``start``) runs on Exudyn's time and end time."""
+
+    def __init__(self, h: float):
+        self.h = float(h)
+        self.k, self.left, self.last, self.end = 0, 0, -math.inf, math.inf
+        self.grid = self.counting = False
+        self.retried = False
+
+    def start(self, t: float, steps: int, duration: float) -> None:
+        """A run of ``steps`` equal steps over ``duration`` from ``t``."""
+        self.k, self.left, self.last, self.end = round(t / self.h), int(steps), float(t), float(t) + float(duration)
+        self.grid = abs(t - self.k * self.h) <= 0.01 * self.h and abs(steps * self.h - duration) <= 0.01 * self.h
+        self.counting, self.retried = True, False
+
+    def __call__(self, t: float):
+        """Exudyn's end time of the coming step -> (its time on the clock, go on after it)."""
+        if t <= self.last and self.counting:        # the same step again, shorter
+            self.counting, self.retried = False, True
+        self.last = t
+        if not self.counting:
+            return t, t < self.end - 1e-10 if self.retried else True
+        self.k += 1
+        self.left -= 1
+        return (self.k * self.h if self.grid else t), self.left > 0
 
 
 def on_grid(t: float, h: float) -> float:
@@ -101,6 +146,9 @@ class ExudynSimulator(Simulator):
                          **({"divergence_bound": float(divergence_bound)} if divergence_bound != DIVERGENCE_BOUND else {}),
                          **({"contact_step": float(contact_step)} if model.clearance_joints() else {}),
                          **({"contact_function": contact_function} if contact_function != "python" else {}))
+        why = friction_refusal(model)      # up front, as the base class refuses undeclared features
+        if why:
+            raise UnsupportedFeature(f"backend 'exudyn' cannot build model {model.name!r}: {why}")
         if contact_function not in ("python", "symbolic"):
             raise SimulationError(f"exudyn: contact_function must be 'python' or 'symbolic', got {contact_function!r}")
         self.contact_function = contact_function
@@ -203,16 +251,21 @@ class ExudynSimulator(Simulator):
 
         h = self.internal_step(settings)
 
-        def set_time(t):
-            row = table(on_grid(t, h))
+        def at(t):
+            row = table(t)
             for c, th0, i in connectors:
                 mbs.SetObjectParameter(c, "offset", float(row[i]) - th0)
             if relative:
                 mbs.SetObjectParameter(obj, "forceVector", row[n_m:])
 
-        # Exudyn calls the pre-step function with the end time of the coming step; the hooks
-        # also commit the clearance contacts' impact memory (from the state at the step's start)
-        sysm.hooks.append(lambda mbs_, t: set_time(t))
+        def set_time(t):            # a restart at t (its initial accelerations)
+            at(on_grid(t, h))
+
+        # Exudyn calls the pre-step function with the end time of the coming step (on the step
+        # count's clock, StepClock); the hooks also commit the clearance contacts' impact memory
+        # (from the state at the step's start)
+        sysm.hooks.append(lambda mbs_, t: at(t))
+        sysm.clock = StepClock(h)
         sysm.install_hooks()
         for c in sysm.contacts:
             c.h = self.internal_step(settings)
@@ -236,16 +289,17 @@ class ExudynSimulator(Simulator):
         ga.spectralRadius = self.rho_inf
         ga.useIndex2Constraints = False
         s.solution.file.write = False
-        # Exudyn writes at the first step whose time reaches the next write time; with the time's
-        # round-off a sample could slip one internal step late. A period a hair shorter than dt
-        # (drift 2e-3 of a step after 2e4 samples) always hits the step on the output grid.
-        s.solution.sensors.writePeriod = settings.dt * (1.0 - 1e-7)
-        s.solution.sensors.active = True
+        s.solution.sensors.active = False      # outputs are sampled by step count (StepSampler), not by sensors
         s.show.statistics = False
         s.linearSolver.solverType = exu.LinearSolverType.EigenSparse
         return s
 
-    def _solve(self, mbs, s, t_from: float):
+    def _solve(self, sysm, s, t_from: float):
+        """Run Exudyn's solver with settings ``s`` from ``t_from``, on the system's step clock."""
+        mbs, ti = sysm.mbs, s.timeIntegration
+        n, duration = ti.numberOfSteps, ti.endTime - ti.startTime
+        sysm.clock.start(t_from, n, duration)
+        ti.numberOfSteps, ti.endTime = n + 1, ti.startTime + duration * (n + 1) / n    # the clock ends it after n
         exu.config.printToConsole = False   # Exudyn's console messages; failures become our errors below
         try:
             ok = mbs.SolveDynamic(s, solverType=exu.DynamicSolverType.GeneralizedAlpha, updateInitialValues=True)
@@ -268,32 +322,32 @@ class ExudynSimulator(Simulator):
             motion, k, sysm = self.prepare(settings)
         mbs = sysm.mbs
         tip = self._tool_node(sysm)
-        sensors = [mbs.AddSensor(exu.itemInterface.SensorNode(nodeNumber=tip, storeInternal=True, writeToFile=False,
-                                                              outputVariableType=ov))
-                   for ov in (exu.OutputVariableType.Coordinates, exu.OutputVariableType.Coordinates_t,
-                              exu.OutputVariableType.Coordinates_tt)]
-        # the contacts: e = r_journal − r_bearing and the connector force (the law's, at the
-        # converged state: the user function with the step's approach velocity)
-        sensors += [mbs.AddSensor(exu.itemInterface.SensorObject(objectNumber=c.connector, storeInternal=True,
-                                                                 writeToFile=False, outputVariableType=ov))
-                    for c in sysm.contacts
-                    for ov in (exu.OutputVariableType.Displacement, exu.OutputVariableType.Force)]
-        mbs.Assemble()
+        # the tool node's coordinates, rates and accelerations, and the contacts: e = r_journal −
+        # r_bearing and the connector force (the law's, at the converged state: the user function
+        # with the step's approach velocity), at every output step by step count (StepSampler)
+        outputs = [(mbs.GetNodeOutput, tip, ov) for ov in (exu.OutputVariableType.Coordinates,
+                                                           exu.OutputVariableType.Coordinates_t,
+                                                           exu.OutputVariableType.Coordinates_tt)]
+        outputs += [(mbs.GetObjectOutput, c.connector, ov) for c in sysm.contacts for ov in (_DISPLACEMENT, _FORCE)]
+        per_step = int(round(settings.dt / self.internal_step(settings)))
+        sampler = StepSampler(outputs, per_step, settings.n_steps + 1, first=True)
+        sysm.hooks.insert(0, sampler)
+        sysm.install_hooks()
         s = self.solver_settings(settings)
         long_run = progress and settings.n_steps > 500      # a few seconds of wall time or more
         bar = self.progress(settings, settings.n_steps, enabled=long_run)
         if long_run:
             self._watch(sysm, settings, bar)
         try:
-            self._solve(mbs, s, 0.0)
+            self._solve(sysm, s, 0.0)
             bar.finish()             # the watch updates at most every 0.2 s: its last came before the end
         finally:
             bar.close()
-        data = [np.asarray(mbs.GetSensorStoredData(sn)) for sn in sensors]
+        data = sampler.finish(settings.n_steps * per_step)
         return self.response(settings, motion, k, sysm, data)
 
     def _tool_node(self, sysm) -> int:
-        """The node whose sensors give the tool point: its beam node, or an unclamped rigid tool
+        """The node whose outputs give the tool point: its beam node, or an unclamped rigid tool
         member's body node (the point follows from the body's pose)."""
         if self.tool_member in sysm.rigid_bodies:
             return sysm.rigid_bodies[self.tool_member][0]
@@ -315,21 +369,11 @@ class ExudynSimulator(Simulator):
 
     def response(self, settings, motion, k, sysm, data) -> xr.Dataset:
         t = settings.time
-        ts = data[0][:, 0]
-        # the sample nearest to each grid time: the solver's time carries round-off, and Exudyn may
-        # add a sample at the very end; a match farther than 1 % of an internal step is an error
-        j = np.clip(np.searchsorted(ts, t), 1, max(ts.size - 1, 1))
-        j = np.where(np.abs(ts[j - 1] - t) <= np.abs(ts[np.minimum(j, ts.size - 1)] - t), j - 1, j)
-        h = self.internal_step(settings)
-        if ts.size < t.size or np.abs(ts[j] - t).max() > 0.01 * h:
-            raise SimulationError(f"exudyn: sensor samples do not match the output grid ({ts.size} samples, "
-                                  f"expected {t.size}; worst offset {np.abs(ts[j] - t).max():.3g} s)")
-        data = [d[j] for d in data]
         extra, contact_info = None, {}
         if sysm.contacts:
             rec = {k: np.zeros((t.size, len(sysm.contacts))) for k in ("ex", "ey", "delta", "fn")}
             for i, c in enumerate(sysm.contacts):
-                e, f = data[3 + 2 * i][:, 1:3], data[4 + 2 * i][:, 1:3]
+                e, f = data[3 + 2 * i][:, :2], data[4 + 2 * i][:, :2]
                 rec["ex"][:, i], rec["ey"][:, i] = e[:, 0], e[:, 1]
                 rec["delta"][:, i] = np.hypot(e[:, 0], e[:, 1]) - c.law.radial
                 rec["fn"][:, i] = np.hypot(f[:, 0], f[:, 1])      # frictionless: the force is normal
@@ -345,8 +389,8 @@ class ExudynSimulator(Simulator):
                             "jacobian": "numerical (Exudyn's, for the user function)"}
         tip = self._tool_node(sysm)
         ref = np.asarray(sysm.mbs.GetNodeParameter(tip, "referenceCoordinates"), float)
-        q = ref + data[0][:, 1:]
-        v, a = data[1][:, 1:], data[2][:, 1:]
+        q = ref + data[0]
+        v, a = data[1], data[2]
         if self.tool_member in sysm.rigid_bodies:
             # the tool point of a rigid body: r = R(φ) (x, 0) from its centre of mass
             member, s_t = parse_point(self.tool)
@@ -389,15 +433,7 @@ class ExudynSimulator(Simulator):
         else:
             f = self.modes(n=2 + 2 * len(sysm.contacts)).frequency_hz.values
             w1 = 2 * np.pi * float(f[f > 1e-3 * f.max()].min())
-        # the contacts' sensors for sample() (inactive in advance(); added before the first solve,
-        # since assembling again would reset the state)
-        sensors = [sysm.mbs.AddSensor(exu.itemInterface.SensorObject(objectNumber=c.connector, storeInternal=True,
-                                                                     writeToFile=False, outputVariableType=ov))
-                   for c in sysm.contacts
-                   for ov in (exu.OutputVariableType.Displacement, exu.OutputVariableType.Force)]
-        if sensors:
-            sysm.mbs.Assemble()
-        return ExudynSystem(self, settings, sysm, w1, sensors)
+        return ExudynSystem(self, settings, sysm, w1)
 
 
 class ExudynSystem:
@@ -412,10 +448,9 @@ class ExudynSystem:
     accelerations are recomputed at each restart). The distance weights are 1 for positions and
     1/ω1 for rates; admissible perturbations lie in the nullspace of the constraint Jacobian."""
 
-    def __init__(self, sim: ExudynSimulator, settings: RunSettings, sysm, omega1: float, sensors=()):
+    def __init__(self, sim: ExudynSimulator, settings: RunSettings, sysm, omega1: float):
         self.sim, self.settings, self.sysm, self.omega1 = sim, settings, sysm, omega1
         self.h = sim.internal_step(settings)     # the clock: self.time stays on the grid k·h (on_grid)
-        self.sensors = list(sensors)
         self.mbs, self.sd = sysm.mbs, sysm.mbs.systemData
         self.n = self.sd.ODE2Size()
         self.nm = 3 * len(sysm.contacts)
@@ -443,10 +478,9 @@ class ExudynSystem:
 
     def advance(self, duration: float) -> None:
         s = self.sim.solver_settings(self.settings, t_start=self.time, duration=float(duration))
-        s.solution.sensors.active = False
         self.sysm.set_time(self.time)
-        self.sim._solve(self.mbs, s, self.time)
-        self.time = on_grid(self.time + float(duration), self.h)
+        t = self.sim._solve(self.sysm, s, self.time)
+        self.time = t if self.sysm.clock.retried else on_grid(self.time + float(duration), self.h)
         self._check()
 
     def _check(self) -> None:
@@ -456,39 +490,46 @@ class ExudynSystem:
 
     def sample(self, duration: float, every: int) -> dict:
         """Advance by ``duration`` as one solver run (as ``advance``) and sample the contact
-        variables after every ``every`` output steps (``dt`` of the run) from the connectors'
-        sensors, as ``simulate`` records them: a strided response for records too long for one.
+        variables after every ``every`` output steps (``dt`` of the run), as ``simulate`` records
+        them: a strided response for records too long for one. The samples are taken by step
+        count (:class:`StepSampler`), not by Exudyn's sensor write period, whose write times
+        drift against the grid on long runs (docs/exudyn.md, "The samples").
         Returns ``t`` (m,), ``ex``, ``ey``, ``delta``, ``fn`` (m, joints) and ``impacts``, the rows
         (:data:`flexchaos.results.IMPACT_VARS`) of the impacts that started in the span."""
         dt, every = self.settings.dt, int(every)
         steps = int(round(duration / dt))
-        if not self.sensors:
+        cs = self.sysm.contacts
+        if not cs:
             raise SimulationError("exudyn: sample() needs clearance joints (it samples their contact variables)")
         if steps < 1 or abs(steps * dt - duration) > 1e-9 * max(1.0, duration) or every < 1 or steps % every:
             raise SimulationError(f"exudyn: sample({duration}, every={every}) needs a whole number of samples of "
                                   f"{every} output steps of {dt:g} s")
-        m, cs = steps // every, self.sysm.contacts
+        m = steps // every
+        per_step = int(round(dt / self.h))                   # internal steps per output step
         for c in cs:
             c._open = -1                          # impacts are recorded from their start in the span
         n0 = [len(c.impacts) for c in cs]
         s = self.sim.solver_settings(self.settings, t_start=self.time, duration=steps * dt)
-        s.solution.sensors.writePeriod = every * dt * (1.0 - 1e-7)
-        self.sysm.set_time(self.time)
-        self.sim._solve(self.mbs, s, self.time)
+        mbs = self.mbs
+        sampler = StepSampler([(mbs.GetObjectOutput, c.connector, ov) for c in cs for ov in (_DISPLACEMENT, _FORCE)],
+                              every * per_step, m)
+        self.sysm.hooks.insert(0, sampler)      # before the contacts' commit: the force of the step just taken
+        self.sysm.install_hooks()
+        try:
+            self.sysm.set_time(self.time)
+            self.sim._solve(self.sysm, s, self.time)
+            data = sampler.finish(steps * per_step)
+        finally:
+            self.sysm.hooks.remove(sampler)
+            self.sysm.install_hooks()
         t = self.time + every * dt * np.arange(1, m + 1)
         t = np.array([on_grid(v, self.h) for v in t])          # the sample times on the step count's clock
         self.time = on_grid(self.time + steps * dt, self.h)
-        out = {"t": t, **{key: np.zeros((m, len(cs))) for key in ("ex", "ey", "delta", "fn")}}
-        h = self.h
-        for i, c in enumerate(cs):
-            e, f = (np.asarray(self.mbs.GetSensorStoredData(sn)) for sn in self.sensors[2 * i: 2 * i + 2])
-            j = np.clip(np.searchsorted(e[:, 0], t - 0.01 * h), 0, len(e) - 1)
-            if np.abs(e[j, 0] - t).max() > 0.01 * h:
-                raise SimulationError(f"exudyn: sensor samples do not match the sampling grid (worst offset "
-                                      f"{np.abs(e[j, 0] - t).max():.3g} s)")
-            out["ex"][:, i], out["ey"][:, i] = e[j, 1], e[j, 2]
-            out["delta"][:, i] = np.hypot(e[j, 1], e[j, 2]) - c.law.radial
-            out["fn"][:, i] = np.hypot(f[j, 1], f[j, 2])
+        e = np.stack([d[:, :2] for d in data[0::2]], axis=1)           # (m, joints, 2)
+        f = np.stack([d[:, :2] for d in data[1::2]], axis=1)
+        out = {"t": t, "ex": e[:, :, 0], "ey": e[:, :, 1],
+               "delta": np.hypot(e[:, :, 0], e[:, :, 1]) - np.array([c.law.radial for c in cs]),
+               "fn": np.hypot(f[:, :, 0], f[:, :, 1])}
         rows = [row for c, k in zip(cs, n0) for row in c.impacts[k:]]
         out["impacts"] = np.array(sorted(rows, key=lambda r: r[1]), float).reshape(-1, 6)
         self._check()
@@ -526,3 +567,59 @@ class ExudynSystem:
             N = N.T
         z = np.zeros_like(N)
         return np.block([[N, z], [z, N], [np.zeros((self.nm + 1, 2 * N.shape[1]))]])
+
+
+class StepSampler:
+    """Outputs of one solver run at every ``stride``-th internal step, by step count: a pre-step
+    hook (Exudyn calls it before every step, when the state is the converged state of the step
+    before; installed before the contacts' commit, so a connector's force is the user
+    function's with the memory of the step just taken, as a sensor at the step's end reads it)
+    and :meth:`finish` for the run's last state. ``outputs``: (read, item, output variable)
+    with ``read`` ``mbs.GetNodeOutput`` or ``mbs.GetObjectOutput``; ``first``: the run's start
+    state is a sample too (``simulate``'s t = 0).
+
+    Exudyn's sensors write at the first step whose time reaches a write target that starts at
+    the run's start time and grows by the write period at every write (a running sum, not reset
+    to the write's time; the step's time is a running sum of step sizes too). A period a hair
+    shorter than the sample interval (1 − 1e-7 of it, so that round-off never made a sample
+    late) let the target fall behind the grid by 1e-7 of the elapsed time, a whole internal step
+    after 1e7 steps (12.5 s at the contact step 1.25e-6 s): from there on every sample was the
+    step before its grid time. Counting steps has no such limit. A step Exudyn retries (a
+    smaller step after a failed Newton iteration) is called again with an earlier end time
+    from the same state and is not counted; a run that took another number of steps than
+    planned is refused (its samples would be off the grid)."""
+
+    def __init__(self, outputs, stride: int, m: int, first: bool = False):
+        self.outputs, self.stride, self.first = list(outputs), int(stride), bool(first)
+        self.data = [None] * len(self.outputs)
+        self.m, self.steps, self.taken, self.last = int(m), 0, 0, -math.inf
+
+    def __call__(self, mbs, t):
+        if t <= self.last:                   # the same step again, shorter: the same state
+            return
+        self.last = t
+        if self.steps % self.stride == 0 and (self.steps or self.first):
+            self._take()
+        self.steps += 1
+
+    def _take(self):
+        i = self.taken
+        if i < self.m:
+            for j, (read, item, ov) in enumerate(self.outputs):
+                v = read(item, ov)
+                if self.data[j] is None:
+                    self.data[j] = np.zeros((self.m, len(v)))
+                self.data[j][i] = v
+        self.taken += 1
+
+    def finish(self, planned: int) -> list:
+        """After the run: its last state is the last sample; every planned step taken once.
+        Returns one array (samples, values) per output."""
+        if self.steps != planned:
+            raise SimulationError(f"exudyn: the solver took {self.steps} steps where {planned} of h were planned "
+                                  "(it shortened a step after a failed Newton iteration): the samples would be off "
+                                  "the grid")
+        self._take()
+        if self.taken != self.m:
+            raise SimulationError(f"exudyn: {self.taken} samples taken, {self.m} expected")
+        return self.data
