@@ -92,7 +92,7 @@ def test_unwritable_output_folder_for_simulate_and_schema(tmp_path):
     d = tmp_path / "dir.nc"
     d.mkdir()                                         # the output name is a folder
     rc, _, err = _run(["simulate", "--t-end", "0.5", "--quiet", "--out", str(d)])
-    assert rc == 2 and "cannot write" in err and d.is_dir()
+    assert rc == 2 and "is a folder, not a file" in err and d.is_dir()
     assert not list(tmp_path.rglob("*.part"))
 
 
