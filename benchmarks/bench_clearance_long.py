@@ -20,7 +20,7 @@ import time
 import tracemalloc
 
 from flexchaos.analysis.benettin import benettin_lle
-from flexchaos.validation.clearance_chaos import CHAOTIC, BackendSource
+from flexchaos.validation.bench.clearance_chaos import CHAOTIC, BackendSource
 
 SPP = {"fe": 6000, "mujoco": 200, "exudyn": 200, "exudyn+symbolic": 200}
 OPTIONS = {"exudyn+symbolic": {"contact_function": "symbolic"}}

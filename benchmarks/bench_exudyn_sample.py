@@ -16,7 +16,7 @@ import sys
 import time
 
 from flexchaos.backends.exudyn import simulator as current
-from flexchaos.validation.clearance_chaos import CHAOTIC, BackendSource
+from flexchaos.validation.bench.clearance_chaos import CHAOTIC, BackendSource
 
 
 def load_other(path):

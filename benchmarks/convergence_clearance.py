@@ -50,7 +50,7 @@ def impacts(sim, t_end, dt, locate=True):
 
 
 def rigid_table() -> str:
-    from flexchaos.validation.clearance_reference import Mechanism, Reference
+    from flexchaos.validation.bench.clearance_reference import Mechanism, Reference
     m = load_model("clearance_slider_crank")
     sim = create("fe", m)
     T = 2 * math.pi / m.trajectory.omega
@@ -108,7 +108,7 @@ def main(argv=None):
             f"(`python benchmarks/convergence_clearance.py --write-docs`, {took:.0f} s):\n\n{table1}\n\n"
             f"One revolution ({T:.4f} s) from rest:\n\n{table2}\n\n"
             f"The rigid benchmark (`models/clearance_slider_crank.yaml`, 5000 rpm), one revolution from the "
-            f"centred journal, against the mechanism's exact equations (`validation/clearance_reference.py`, "
+            f"centred journal, against the mechanism's exact equations (`validation/bench/clearance_reference.py`, "
             f"located contacts, rtol 1e-9): relative errors (t / v⁻ / F_max) of the first three impacts, the "
             f"number of impacts and the largest and mean peak force:\n\n{table3}\n")
     print(text)

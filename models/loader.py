@@ -2,15 +2,13 @@
 
 from __future__ import annotations
 
-import hashlib
-import json
 from pathlib import Path
 
 import yaml
 from pydantic import ValidationError
 
 from ..errors import ModelError
-from .schema import RobotModel, _LocatedError
+from .schema import RobotModel, _LocatedError, model_hash  # noqa: F401  (model_hash: part of the loader's API)
 
 BUNDLED_DIR = Path(__file__).resolve().parent
 DEFAULT_MODEL = "controllable_robot"
@@ -133,15 +131,6 @@ def _problems(exc: ValidationError) -> list[tuple[str, str]]:
             msg = text if typ == "value_error" else f"{text}, got {inp!r}"
         probs.append((_fmt_loc(loc), msg))
     return probs
-
-
-def model_hash(model: RobotModel) -> str:
-    """A stable content hash (sha256 of the canonical JSON of the validated model, 16 hex). The
-    references and the publication are left out: they change no computed number, only what it is
-    checked against (a new reference reuses the results kept for the same model)."""
-    blob = json.dumps(model.model_dump(mode="json", exclude={"references", "publication"}), sort_keys=True,
-                      separators=(",", ":"))
-    return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
 def json_schema() -> dict:

@@ -10,6 +10,9 @@ Point references name a point on a member: ``"<member>.start"``, ``"<member>.end
 
 from __future__ import annotations
 
+import hashlib
+import json
+
 import math
 import re
 from typing import Annotated, Literal, Optional, Union
@@ -553,7 +556,6 @@ class RobotModel(_Base):
     # ---------------------------------------------------------------- derived quantities
     @property
     def hash(self) -> str:
-        from .loader import model_hash
         return model_hash(self)
 
     def member(self, name: str) -> Member:
@@ -620,3 +622,12 @@ class _LocatedError(ValueError):
 def _located(loc, msg):
     """A cross-field error that carries its field path to the loader's message."""
     return _LocatedError(loc, msg)
+
+
+def model_hash(model: "RobotModel") -> str:
+    """A stable content hash (sha256 of the canonical JSON of the validated model, 16 hex). The
+    references and the publication are left out: they change no computed number, only what it is
+    checked against (a new reference reuses the results kept for the same model)."""
+    blob = json.dumps(model.model_dump(mode="json", exclude={"references", "publication"}), sort_keys=True,
+                      separators=(",", ":"))
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]

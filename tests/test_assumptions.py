@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from flexchaos.backends import create
-from flexchaos.validation import assumptions as A
+from flexchaos.validation.studies import assumptions as A
 from flexchaos.validation.report.sections import fig5_window as W
 
 

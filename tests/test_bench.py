@@ -15,7 +15,7 @@ from flexchaos.models.linkage import Linkage
 from flexchaos.models.loader import validate_model
 from flexchaos.models.motion import plan_motion
 from flexchaos.validation import bench as B
-from flexchaos.validation import bench_reference as R
+from flexchaos.validation.bench import reference as R
 
 INSTALLED = [b for b in ("fe", "exudyn", "mujoco") if backends.unavailable_reason(b) is None]
 

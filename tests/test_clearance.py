@@ -590,7 +590,7 @@ def test_fe_rigid_benchmark_first_impacts_match_the_exact_equations():
     equations (validation/clearance_reference.py, located contacts, Dormand-Prince): the first
     impact to 5e-5 (start, approach velocity, peak force; measured 1.5e-6, 7e-6, 2.4e-5), the second to 1 % (the rotation's
     linearisation, O(c/L) = 0.4 %, and the first impact's small differences grow)."""
-    from flexchaos.validation.clearance_reference import Mechanism, Reference
+    from flexchaos.validation.bench.clearance_reference import Mechanism, Reference
     ds = backends.create("fe", load_model("clearance_slider_crank")).simulate(t_end=8e-4, dt=1e-6)
     ref = Reference(Mechanism.from_model()).run(8e-4, 1e-5).impacts
     fe = np.stack([ds.impact_time.values, ds.impact_velocity.values, ds.impact_peak_force.values], axis=1)

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from flexchaos.analysis.benettin import benettin_lle
-from flexchaos.validation import clearance_chaos as cc
+from flexchaos.validation.bench import clearance_chaos as cc
 
 DATA = Path(__file__).parent / "data"
 
@@ -198,7 +198,7 @@ def test_clearance_compare_tables_flag_what_is_outside():
     """The cross-backend tables from a bench record (fixed numbers): a statistic 30 % off the
     reference is flagged outside its 5 % tolerance, the others within; exponents 10 % apart are
     within 25 %, and a skipped backend is listed with its reason."""
-    from flexchaos.validation import clearance_compare as ccmp
+    from flexchaos.validation.bench import clearance_compare as ccmp
     base = {"impacts_per_rev": 12.0, "contact_share": 0.78, "mean_force": 1700.0, "impact_velocity_p10": 0.2,
             "impact_velocity_p50": 1.0, "impact_velocity_p90": 2.5, "peak_force_p50": 1e4, "peak_force_p90": 2.2e4,
             "peak_force_max": 4e4, "poincare_histogram": [[5, 5], [0, 10]], "poincare_halves_tv": 0.1}
@@ -243,7 +243,7 @@ def test_backend_rows_on_full_records_agree_with_the_reference(backend, spp, nam
     indicator gives the reference's verdict, the 0-1 test on >= 1000 once-per-revolution
     samples; the largest exponent within 25 % of the reference's (clearance_mle_across_backends);
     the chaotic record's statistics within their tolerances."""
-    from flexchaos.validation import clearance_compare as ccmp
+    from flexchaos.validation.bench import clearance_compare as ccmp
     from flexchaos.validation.tolerances import TOLERANCES
     cfg = cc.CHAOTIC if name == "chaotic" else cc.PERIODIC
     r, ref = cc.indicators(cc.BackendSource(backend, cfg, steps_per_rev=spp)), controls[name]
@@ -288,11 +288,12 @@ def test_benettin_table_rows_change_what_they_say(tmp_path, capsys):
     text = cc.format_benettin_table(rows)
     assert f"within {100 * np.max(np.abs(e / np.median(e) - 1)):.0f} % of the median ({np.median(e):.0f} 1/s)" in text
     assert text.count("\n| 1e-") == len(rows)
-    assert cc.main(["--benettin-table", "fee"]) == 2
+    from flexchaos.cli import main
+    assert main(["study", "clearance-chaos", "--benettin-table", "fee"]) == 2
     assert "one of reference, fe, mujoco, exudyn" in capsys.readouterr().err
     bad = tmp_path / "x.json"
     bad.write_text("{}")
-    assert cc.main(["--write-benettin-docs", str(bad)]) == 2
+    assert main(["study", "clearance-chaos", "--from-json", str(bad)]) == 2
     assert "not a --benettin-table file" in capsys.readouterr().err
 
 

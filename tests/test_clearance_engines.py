@@ -283,7 +283,7 @@ def test_exudyn_all_rigid_benchmark_first_impacts_are_the_references():
     2.5e-3, 2.8e-3 for the second impact at 1e-6 ... 2.5e-6 s: the located reference against
     unlocated steps of 1.25e-6 s)."""
     need("exudyn")
-    from flexchaos.validation.clearance_chaos import CHAOTIC, ReferenceSource
+    from flexchaos.validation.bench.clearance_chaos import CHAOTIC, ReferenceSource
     T = _period()
     ds = backends.create("exudyn", _rigid_benchmark(CHAOTIC)).simulate(t_end=T, dt=T / 200)
     ref = ReferenceSource(CHAOTIC).ref.run(T, T / 200).impacts          # (t, v⁻, ., ., F_max)
@@ -302,7 +302,7 @@ def test_exudyn_all_rigid_benchmark_periodic_control_is_the_references():
     reference's (measured 0.4 %, 1.2 %, 0.1 %: the two are still settling, both to the long-run
     mean of 1481 N). Not chaotic, so the comparison is of one trajectory."""
     need("exudyn")
-    from flexchaos.validation.clearance_chaos import PERIODIC, ReferenceSource
+    from flexchaos.validation.bench.clearance_chaos import PERIODIC, ReferenceSource
     T = _period()
     ds = backends.create("exudyn", _rigid_benchmark(PERIODIC)).simulate(t_end=3 * T, dt=T / 200)
     run = ReferenceSource(PERIODIC).ref.run(3 * T, T / 200)
@@ -477,7 +477,7 @@ def test_exudyn_record_beyond_ten_million_steps_stays_on_the_grid():
     the last short by its time sum's lead, 2.6e-9 s, while the motor turned a step's angle in
     it: StepClock). About 11 minutes on the shared machine."""
     need("exudyn")
-    from flexchaos.validation.clearance_chaos import PERIODIC
+    from flexchaos.validation.bench.clearance_chaos import PERIODIC
     T, revs = _period(), 1050
     dt = T / 200
     sim = backends.create("exudyn", _rigid_benchmark(PERIODIC))
@@ -502,7 +502,7 @@ def test_exudyn_symbolic_contact_force_is_the_python_law():
     largest measured)."""
     need("exudyn")
     from flexchaos.errors import SimulationError
-    from flexchaos.validation.clearance_chaos import CHAOTIC
+    from flexchaos.validation.bench.clearance_chaos import CHAOTIC
     T = _period()
     model = _rigid_benchmark(CHAOTIC)
     sim = backends.create("exudyn", model, contact_function="symbolic")
@@ -625,7 +625,7 @@ def test_exudyn_clock_is_the_step_count(monkeypatch):
     need("exudyn")
     import math
     from flexchaos.backends.exudyn import simulator as S
-    from flexchaos.validation.clearance_chaos import PERIODIC
+    from flexchaos.validation.bench.clearance_chaos import PERIODIC
     model = _rigid_benchmark(PERIODIC)
     T = 2 * math.pi / model.trajectory.omega
     seen = []
@@ -666,7 +666,7 @@ def test_exudyn_clock_is_the_step_count_where_exudyns_time_drifts(monkeypatch, t
     need("exudyn")
     import math
     from flexchaos.backends.exudyn import simulator as S
-    from flexchaos.validation.clearance_chaos import PERIODIC
+    from flexchaos.validation.bench.clearance_chaos import PERIODIC
     model = _rigid_benchmark(PERIODIC)
     T = 2 * math.pi / model.trajectory.omega
     sim = backends.create("exudyn", model)

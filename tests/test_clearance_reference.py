@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from flexchaos.backends.contact import ContactLaw
-from flexchaos.validation.clearance_reference import Mechanism, Reference
+from flexchaos.validation.bench.clearance_reference import Mechanism, Reference
 
 
 @pytest.fixture(scope="module")
@@ -49,7 +49,7 @@ def test_compiled_law_is_backends_contact_law():
 
 def _power_balance(mech, t, y, vm):
     """dE/dt from the equations of motion against the crank's power minus the contact's."""
-    from flexchaos.validation.clearance_reference import _rhs
+    from flexchaos.validation.bench.clearance_reference import _rhs
     p = mech.params()
     dy = np.empty(4)
     _rhs(t, y, p, vm, dy)

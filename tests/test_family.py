@@ -7,7 +7,7 @@ import math
 import pytest
 
 from flexchaos.backends import available
-from flexchaos.validation import family
+from flexchaos.validation.studies import family
 
 SEED = 0
 

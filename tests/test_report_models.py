@@ -91,7 +91,7 @@ def test_references_in_a_model_file_become_checks(tmp_path):
 
 def test_a_generated_mechanism_gets_a_report(tmp_path):
     """A family mechanism of a seed no other test uses, written to a file as a user would."""
-    from flexchaos.validation import family
+    from flexchaos.validation.studies import family
     m = family.generate(seed=25, n=4)[3]
     p = tmp_path / f"{m.name}.yaml"
     p.write_text(yaml.safe_dump(m.model_dump(mode="json", exclude_none=True)))

@@ -8,7 +8,7 @@ import pytest
 from flexchaos import backends
 from flexchaos.errors import FlexchaosError
 from flexchaos.models.motion import plan_motion, pose_motion
-from flexchaos.validation import robot_clearance as rc
+from flexchaos.validation.studies import robot_clearance as rc
 
 G = 9.81
 

@@ -22,6 +22,7 @@ _COMMAND_MODULES = (
     "flexchaos.cli.bench_cmds",     # bench
     "flexchaos.cli.robot_cmds",     # draw, export
     "flexchaos.cli.floquet_cmds",   # floquet
+    "flexchaos.cli.study_cmds",     # study robot-clearance | family | clearance-chaos | clearance-compare
 )
 
 

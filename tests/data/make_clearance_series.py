@@ -23,7 +23,7 @@ MANIFEST = HERE / "clearance_series.sha256.json"
 
 
 def build() -> dict[str, np.ndarray]:
-    from flexchaos.validation import clearance_chaos as cc
+    from flexchaos.validation.bench import clearance_chaos as cc
     out = {}
     for name, cfg in (("chaotic", cc.CHAOTIC), ("periodic", cc.PERIODIC)):
         rec = cc.records(cc.ReferenceSource(cfg), cc.SHORT)

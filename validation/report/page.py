@@ -19,12 +19,12 @@ import json
 import re
 from pathlib import Path
 
-from .document import Items, Para, Section, Strong, Table, blocks_html, blocks_markdown, details_block
+from .document import Items, Para, Section, Strong, Table, blocks_html, blocks_markdown
 
 
 # ---------------------------------------------------------------------------- figures and captions
 def _captions():
-    from .sections import SECTIONS
+    from .sections import SECTIONS  # noqa: F811
     return sorted((c for s in SECTIONS for c in s.captions), key=lambda c: c.rank)
 
 

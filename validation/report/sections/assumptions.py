@@ -4,7 +4,7 @@ publication: how much the conclusions depend on what the publication leaves out.
 
 from __future__ import annotations
 
-from ... import assumptions as study
+from ...studies import assumptions as study
 from ..document import from_parts
 from ..section import ReportSection
 

@@ -103,6 +103,19 @@ def zero_one_stroboscopic(sim, P) -> dict:
     return out
 
 
+#: the motion's ω against the first natural frequency ω1 below which the frozen structure's modal
+#: decay rate is the moving structure's (the check against it): on the paper's robot ω/ω1 = 0.037 and
+#: fe's Floquet exponent is within 0.4 % of -ζ1ω1; on the crank-rocker (ω/ω1 = 0.098) 13 % off it,
+#: where only the Floquet exponent is the reference
+QUASI_STATIC = 0.05
+
+
+def quasi_static(ctx) -> bool:
+    f1 = ctx.S["backends"].get("fe", {}).get("f1_test_pose_hz")
+    w = abs(getattr(ctx.model.trajectory, "omega", 0.0) or 0.0)
+    return bool(f1) and w < QUASI_STATIC * 2 * math.pi * f1
+
+
 class Exponents(ReportSection):
     name = "exponents"
     captions = (Caption(
@@ -172,9 +185,10 @@ class Exponents(ReportSection):
                 except (NotImplementedError, SimulationError) as exc:
                     S["backends"][name]["mle_model"] = None
                     S["backends"][name]["benettin"] = {"error": str(exc)}
-        # a smooth model linear in its elastic coordinates (fe without clearance joints) on a periodic
-        # motion: nearby trajectories converge at the least-damped modal rate
-        if "fe" in ctx.sims and P.periodic and not ctx.clearance and S["backends"]["fe"].get("mle_model") is not None:
+        # a smooth model linear in its elastic coordinates (fe without clearance joints) on a slow periodic
+        # motion: nearby trajectories converge at the frozen structure's least-damped modal rate
+        if "fe" in ctx.sims and P.periodic and not ctx.clearance and S["backends"]["fe"].get("mle_model") is not None \
+                and quasi_static(ctx):
             decay = tasks.modal_decay_rate(ctx.sims["fe"])
             S["backends"]["fe"]["modal_decay_rate"] = decay
             S["checks"].append(check("model-based exponent vs −ζ1ω1 of the frozen structure", "fe",

@@ -4,7 +4,7 @@ publication and has the pins the study names."""
 
 from __future__ import annotations
 
-from ... import robot_clearance as study
+from ...studies import robot_clearance as study
 from ..document import from_parts
 from ..figures import figure_class, save as save_figure
 from ..section import Caption, ReportSection

@@ -15,7 +15,7 @@ on one mechanism: frozen-pose frequencies at three poses (fe vs exudyn within 0.
 within 3 %), delivered damping of the first three modes within 10 % of the model's, and the
 response RMS of x, y, rz against exudyn (fe 5 %, mujoco 10 %) when the run stays in the linear
 regime (peak elastic deflection below 0.5 % of the output link's length; larger runs are
-reported with the reason). ``python -m flexchaos.validation.family`` prints the table."""
+reported with the reason). ``flexchaos study family`` prints the table."""
 
 from __future__ import annotations
 
@@ -24,9 +24,9 @@ import time
 
 import numpy as np
 
-from ..errors import FlexchaosError
-from ..models.loader import validate_model
-from .tolerances import TOLERANCES
+from ...errors import FlexchaosError
+from ...models.loader import validate_model
+from ..tolerances import TOLERANCES
 
 KINDS = ("crank_rocker", "near_toggle", "double_rocker", "slider_crank", "serial_arm")
 STEEL = {"name": "steel", "youngs_modulus": 2.0e11, "density": 7850.0, "poisson": 0.3}
@@ -207,7 +207,7 @@ def generate(seed: int = 0, n: int = 5, kinds=KINDS) -> list:
 def _fitted(data, source):
     """The model with its damping anchored at fe's f1 and f3 at the test pose and its step at 40
     steps per period of f3."""
-    from ..backends import create
+    from ...backends import create
     f = create("fe", validate_model(data, source)).modes(n=3).frequency_hz.values
     data["damping"] = _damping(float(f[0]), float(f[2]))
     data["solver"]["dt"] = float(f"{1.0 / (40 * f[2]):.3g}")
@@ -226,7 +226,7 @@ def large_deflection_set() -> list:
     by 1-10 % of its length, each run over two or more revolutions: the bundled
     ``crank_rocker`` (1.5 rev/s, three revolutions) and the same at 0.75 rev/s, a slider-crank
     at 6 rev/s and a two-link serial arm turning at 1 rev/s in gravity."""
-    from ..models import load_model
+    from ...models import load_model
     cr = load_model("crank_rocker")
     slow = cr.model_dump(mode="json", exclude_none=True)
     slow["name"] = "crank_rocker_half_speed"
@@ -276,8 +276,8 @@ def check_mechanism(model, variants=("fe", "exudyn", "mujoco"), *, n_poses: int 
                     response: bool = True) -> list[dict]:
     """Rows ``{mechanism, check, backend, value, reference, tolerance, passed, note}``; a backend
     that refuses records its message (``passed`` None)."""
-    from ..backends import create, unavailable_reason
-    from ..backends.base import Simulator
+    from ...backends import create, unavailable_reason
+    from ...backends.base import Simulator
     rows, sims = [], {}
     for v in variants:
         name, opts = VARIANTS[v]
@@ -445,33 +445,3 @@ def markdown_summary(rows) -> str:
             note = "; ".join(f"{r['check']}: {r['note']}" for r in other)
         out.append(f"| {mech} | {b} | {fs} | {zs} | {rs} | {ss} | {note} |")
     return "\n".join(out)
-
-
-def main(argv=None):
-    import argparse
-    p = argparse.ArgumentParser(prog="python -m flexchaos.validation.family", description=__doc__.split("\n")[0])
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--n", type=int, default=10, help="number of mechanisms (cycling through the kinds)")
-    p.add_argument("--backends", default="fe,fe+gs,exudyn,mujoco")
-    p.add_argument("--t-end", type=float, default=0.25, help="length of each response run [s] (default 0.25)")
-    p.add_argument("--large", action="store_true",
-                   help="the large-deflection set instead (large_deflection_set: each over its own two or more "
-                        "revolutions; --seed, --n and --t-end do not apply)")
-    p.add_argument("--json", help="also write the rows to this file")
-    args = p.parse_args(argv)
-    rows = []
-    todo = large_deflection_set() if args.large else [(m, args.t_end) for m in generate(args.seed, args.n)]
-    for m, t_end in todo:
-        print(f"# {m.name}: {m.description} ({t_end:.3g} s)", flush=True)
-        rows += check_mechanism(m, tuple(args.backends.split(",")), t_end=t_end, n_poses=1 if args.large else 3)
-        print(format_rows([r for r in rows if r["mechanism"] == m.name]), flush=True)
-    print(markdown_summary(rows))
-    if args.json:       # markdown_summary(json.load(...)) redraws the table from these rows
-        import json
-        from pathlib import Path
-        Path(args.json).write_text(json.dumps(rows, indent=1, default=float))
-    return 0
-
-
-if __name__ == "__main__":      # pragma: no cover
-    raise SystemExit(main())

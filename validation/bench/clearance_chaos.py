@@ -21,11 +21,11 @@ independent reference (:mod:`.clearance_reference`) and on any backend that buil
   times per revolution: the null is a periodic orbit perturbed by noise, the regular behaviour of
   a periodically forced system. IAAFT is *not* suited: its null is a stationary linear process,
   which a forced periodic orbit is not, so it rejects the periodic control as well (measured:
-  ``python -m flexchaos.validation.clearance_chaos``); the once-per-revolution series is not
+  ``python -m flexchaos.validation.bench.clearance_chaos``); the once-per-revolution series is not
   usable either: at five e-folds per revolution nothing is predictable one revolution ahead from
   1000 points, so no statistic separates the chaotic map from its surrogates.
 
-``python -m flexchaos.validation.clearance_chaos [--out DIR]`` computes the indicators of both
+``python -m flexchaos.validation.bench.clearance_chaos [--out DIR]`` computes the indicators of both
 configurations on the reference, the Benettin table (initial separation, renormalisation
 interval, integrator tolerance, contact stiffness) and the bifurcation diagram over the
 clearance, and writes ``clearance_chaos.json`` and ``bifurcation_clearance.png``.
@@ -35,14 +35,13 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import FlexchaosError
+from ...errors import FlexchaosError
 from .clearance_reference import Mechanism, Reference
 
 MODEL = "clearance_slider_crank"
@@ -125,8 +124,8 @@ class BackendSource:
 
     def __init__(self, backend: str, config: dict, *, dt: float | None = None, options: dict | None = None,
                  model=None, steps_per_rev: int | None = None):
-        from ..backends import create
-        from ..models.loader import load_model
+        from ...backends import create
+        from ...models.loader import load_model
         base = load_model(MODEL) if model is None else model
         joints = []
         for j in base.model_dump()["linkage"]["joints"]:
@@ -216,9 +215,9 @@ def records(source, settings: Settings = Settings()) -> dict:
 
 def series_indicators(rec: dict, settings: Settings = Settings()) -> dict:
     """The 0-1 test, Rosenstein and the surrogate test on the records of :func:`records`."""
-    from ..analysis import lyapunov_rosenstein
-    from ..analysis.surrogates import surrogate_test
-    from ..analysis.zero_one import zero_one_test
+    from ...analysis import lyapunov_rosenstein
+    from ...analysis.surrogates import surrogate_test
+    from ...analysis.zero_one import zero_one_test
     s = settings
     out = {}
     z = zero_one_test(rec["strobe"], subsample=1, seed=s.seed)
@@ -241,7 +240,7 @@ def series_indicators(rec: dict, settings: Settings = Settings()) -> dict:
 def indicators(source, settings: Settings = Settings(), progress=None) -> dict:
     """Every indicator of part 3 on one configuration: numbers and verdicts (JSON-ready).
     ``progress``: called with a line at the end of each stage (a run takes 10-40 minutes on a backend)."""
-    from ..analysis.benettin import benettin_lle
+    from ...analysis.benettin import benettin_lle
     s, T = settings, source.period
     out = {"source": source.name, "period": T, "settings": s.__dict__}
     t0 = time.perf_counter()
@@ -284,7 +283,7 @@ def reference_at_approach(config: dict, approach: float, settings: Settings = Se
     the contact, a history state each source takes from its own transient; the periodic
     control's exponent depends on it steeply (docs/bench.md), so a source is compared with the
     reference at its own v⁻ as well as with the reference's."""
-    from ..analysis.benettin import benettin_lle
+    from ...analysis.benettin import benettin_lle
     s = settings
     src = ReferenceSource(config)
     T = src.period
@@ -373,7 +372,7 @@ def _table_source(source: str, config: dict, p: dict):
         src = ReferenceSource(config, rtol=p["rtol"], h_max=None if p["cap"] == 2000 else T / p["cap"],
                               **({} if p["stiffness_factor"] == 1.0 else {"stiffness": K}))
         return src, f"rtol {p['rtol']:g}, cap T/{p['cap']}"
-    from .bench import CASE_LEVELS
+    from .levels import CASE_LEVELS
     opts, spp = CASE_LEVELS["clearance_slider_crank"][source][0]
     cfg = config if p["stiffness_factor"] == 1.0 else {**config, "stiffness": K}
     if source == "fe":             # fe's step is the grid step
@@ -393,7 +392,7 @@ def benettin_table(settings: Settings = Settings(), config: dict = CHAOTIC, sour
     :data:`BACKEND_TABLE_VARIANTS` for a backend at the bench's level), ``n_rev`` revolutions
     (default ``settings.benettin_revs``) after ``settings.transient``. Rows that differ only in
     d0 or the renormalisation share one system and its transient."""
-    from ..analysis.benettin import benettin_lle
+    from ...analysis.benettin import benettin_lle
     n_rev = settings.benettin_revs if n_rev is None else int(n_rev)
     variants = TABLE_VARIANTS if source == "reference" else BACKEND_TABLE_VARIANTS
     base = {"d0": settings.benettin_d0, "per_rev": settings.benettin_per_rev, "rtol": 1e-9, "cap": 2000,
@@ -446,18 +445,6 @@ def format_benettin_table(rows: list[dict]) -> str:
     return "\n".join(out).rstrip() + "\n"
 
 
-def write_benettin_docs(rows: list[dict], path: Path | None = None) -> None:
-    """Put :func:`format_benettin_table` between the markers of docs/bench.md."""
-    path = Path(__file__).resolve().parents[1] / "docs" / "bench.md" if path is None else Path(path)
-    text = path.read_text()
-    if BENETTIN_BEGIN not in text or BENETTIN_END not in text:
-        raise SystemExit(f"{path}: no {BENETTIN_BEGIN} ... {BENETTIN_END} block")
-    head = ("Generated by `python -m flexchaos.validation.clearance_chaos --benettin-table SOURCE` (the rows in "
-            "docs/runs/clearance_slider_crank/benettin/) and `--write-benettin-docs`:")
-    a, b = text.index(BENETTIN_BEGIN) + len(BENETTIN_BEGIN), text.index(BENETTIN_END)
-    path.write_text(text[:a] + "\n" + head + "\n\n" + format_benettin_table(rows) + text[b:])
-
-
 #: the literature's directions (docs/bench.md): crank speed (with gravity, which matters only where
 #: a ω² approaches g) and restitution (the Flores law below c_r = 0.9) at the base clearance
 SCAN = ([{"rpm": 5000, "restitution": cr, "law": "flores"} for cr in (0.9, 0.7, 0.5, 0.3)]
@@ -469,8 +456,8 @@ def parameter_scan(points=SCAN, *, n_transient: int = 100, n_rev: int = 100, n_s
     """Benettin's exponent (per second and per revolution) at c = 0.5 mm over crank speed and
     restitution, and the 0-1 test where it is affordable (from ``strobe_min_rpm``: a slow
     revolution holds many more impacts and steps)."""
-    from ..analysis.benettin import benettin_lle
-    from ..analysis.zero_one import zero_one_test
+    from ...analysis.benettin import benettin_lle
+    from ...analysis.zero_one import zero_one_test
     rows = []
     for pt in points:
         ch = {k: v for k, v in pt.items() if k != "rpm"}
@@ -539,67 +526,42 @@ def bifurcation_clearance(values, out_dir, *, n_rev: int = 150, n_transient: int
     (analysis.bifurcation)."""
     import functools
 
-    from ..analysis.sweep import bifurcation
+    from ...analysis.sweep import bifurcation
     T = Mechanism.from_model().period
     sim = functools.partial(_bif_simulate, n_rev=n_rev, n_transient=n_transient)
     return bifurcation(sim, values, out_dir, period=T, t_transient=(n_transient - 1) * T, channel="e_x",
                        parameter="radial", progress=False)
 
 
-def main(argv=None) -> int:
-    import argparse
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--out", default="out/clearance_chaos")
-    p.add_argument("--skip-bifurcation", action="store_true")
-    p.add_argument("--benettin-table", metavar="SOURCE",
-                   help="only the Benettin table of SOURCE (reference, fe, mujoco or exudyn), its rows to --json")
-    p.add_argument("--revs", type=int, default=None,
-                   help="revolutions per row of --benettin-table (default: 200, the bench's Benettin)")
-    p.add_argument("--json", default=None, help="file for --benettin-table's rows (default: print only)")
-    p.add_argument("--write-benettin-docs", nargs="+", metavar="JSON",
-                   help="write the tables of these --benettin-table files into docs/bench.md")
-    args = p.parse_args(argv)
-    if args.write_benettin_docs:
-        rows = []
-        for f in args.write_benettin_docs:
-            try:
-                rows += json.loads(Path(f).read_text())["rows"]
-            except (OSError, ValueError, KeyError, TypeError) as exc:
-                print(f"clearance_chaos: {f}: not a --benettin-table file ({exc})", file=sys.stderr)
-                return 2
-        write_benettin_docs(rows)
-        print(format_benettin_table(rows))
-        return 0
-    if args.benettin_table:
-        if args.benettin_table not in TABLE_SOURCES:
-            print(f"clearance_chaos: --benettin-table {args.benettin_table!r}: one of {', '.join(TABLE_SOURCES)}",
-                  file=sys.stderr)
-            return 2
-        from ..results import package_versions
-        say = lambda m: print(m, file=sys.stderr, flush=True)   # noqa: E731
-        import subprocess
-        try:                 # the code the rows come from: the commit at the start
-            commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
-                                    cwd=Path(__file__).resolve().parent).stdout.strip() or None
-        except OSError:
-            commit = None
-        t0 = time.perf_counter()
-        rows = benettin_table(source=args.benettin_table, n_rev=args.revs, progress=say)
-        res = {"rows": rows, "wall_s": time.perf_counter() - t0, "commit": commit,
-               "versions": package_versions("exudyn", "mujoco", "numba")}
-        if args.json:
-            Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-            Path(args.json).write_text(json.dumps(res, indent=1, default=float))
-        print(format_benettin_table(rows))
-        return 0
-    out = Path(args.out)
+def benettin_table_run(source: str, n_rev: int | None = None, progress=None) -> dict:
+    """:func:`benettin_table` of ``source`` with its provenance: {"rows", "wall_s", "commit" (the
+    code the rows come from, recorded at the start), "versions"}."""
+    import subprocess
+
+    from ...results import package_versions
+    try:
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
+                                cwd=Path(__file__).resolve().parent).stdout.strip() or None
+    except OSError:
+        commit = None
+    t0 = time.perf_counter()
+    rows = benettin_table(source=source, n_rev=n_rev, progress=progress)
+    return {"rows": rows, "wall_s": time.perf_counter() - t0, "commit": commit,
+            "versions": package_versions("exudyn", "mujoco", "numba")}
+
+
+def full_study(out: Path, bifurcation: bool = True) -> dict:
+    """Every indicator on both controls of the reference, the IAAFT check on the dense series, the
+    contact statistics, the journal-path figure, the parameter scan, the Benettin table and (with
+    ``bifurcation``) the clearance bifurcation diagram, into ``out`` (``flexchaos study clearance-chaos``)."""
+    out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     res = {}
     for name, cfg in (("chaotic", CHAOTIC), ("periodic", PERIODIC)):
         res[name] = indicators(ReferenceSource(cfg))
         print(name, json.dumps({k: v for k, v in res[name].items() if k != "settings"}, default=float), flush=True)
     # why not IAAFT: the same dense e_x series under the IAAFT null
-    from ..analysis.surrogates import surrogate_test
+    from ...analysis.surrogates import surrogate_test
     s = Settings()
     res["iaaft_on_dense"] = {}
     for name, cfg in (("chaotic", CHAOTIC), ("periodic", PERIODIC)):
@@ -614,12 +576,12 @@ def main(argv=None) -> int:
     res["benettin_table"] = benettin_table()
     for r in res["benettin_table"]:
         print(r, flush=True)
-    if not args.skip_bifurcation:
+    if bifurcation:
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        from ..analysis.figures import bifurcation_plot
+        from ...analysis.figures import bifurcation_plot
         fig, axes = plt.subplots(1, 2, figsize=(11, 4))
         for key, values, ax in (("bifurcation", np.linspace(5e-5, 5e-4, 46), axes[0]),
                                 ("bifurcation_zoom", np.linspace(7e-5, 1.7e-4, 101), axes[1])):
@@ -635,8 +597,4 @@ def main(argv=None) -> int:
         fig.tight_layout()
         fig.savefig(out / "bifurcation_clearance.png", dpi=130)
     (out / "clearance_chaos.json").write_text(json.dumps(res, indent=1, default=float))
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())
+    return res

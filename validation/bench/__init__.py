@@ -38,10 +38,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import BackendUnavailable, DivergenceError, FlexchaosError, UnsupportedFeature
-from ..models.loader import load_model
-from ..models.motion import plan_motion
-from . import bench_reference as ref
+from ...errors import BackendUnavailable, DivergenceError, FlexchaosError, UnsupportedFeature
+from ...models.loader import load_model
+from ...models.motion import plan_motion
+from . import reference as ref
 
 CASES = ("cantilever", "rotating_beam", "spin_up", "slider_crank", "clearance_slider_crank")
 #: the cases ``flexchaos bench`` runs without ``--case``: the clearance case's chaos indicators need
@@ -52,27 +52,7 @@ BETA_L = (1.875104068711961, 4.694091132974175, 7.854757438237613)
 DELTAS = (0, 2, 4, 6, 10)
 SPIN_SPEEDS = (4.0, 6.0)
 
-# discretisation levels per backend, coarse -> fine: (backend options, output steps per period
-# of the case's reference vibration). exudyn takes 4 internal steps per output step. fe needs
-# finer steps than the others on the spinning beams: Newmark on the KED model (global
-# coordinates, matrices rotated every step) goes unstable at 50 steps per period there (the stiff
-# axial mode turns with the beam; docs/bench.md), so its levels start at 200.
-LEVELS = {
-    "fe": [({"refine": 1}, 200), ({"refine": 2}, 400), ({"refine": 4}, 800)],
-    "fe+gs": [({"refine": 1, "geometric_stiffness": True}, 200), ({"refine": 2, "geometric_stiffness": True}, 400),
-              ({"refine": 4, "geometric_stiffness": True}, 800)],
-    "exudyn": [({"refine": 1}, 25), ({"refine": 2}, 50), ({"refine": 4}, 100)],
-    "mujoco": [({"refine": 1}, 50), ({"refine": 2}, 100), ({"refine": 4}, 200)],
-}
-SLIDER_CRANK_REFERENCE = ("exudyn", {"refine": 8}, 400)   # converged nonlinear run (see docs/bench.md)
-# cases with their own levels: (backend options, steps per revolution; None: the model's time
-# step). The clearance case has one level, the chaos indicators' record lengths
-# (validation/clearance_chaos.Settings); fe at 6000 steps per revolution (2e-6 s: its first
-# impact within 6e-5 of the exact equations, docs/clearance.md) and once (geometric stiffness
-# means nothing for rigid links); mujoco and exudyn at 200 output steps per revolution (their
-# internal step is the contact step: mujoco 1e-6 s, 60 per output step; exudyn 1.25e-6 s, 48; the
-# records are sampled at 200 per revolution).
-CASE_LEVELS = {"clearance_slider_crank": {"fe": [({}, 6000)], "exudyn": [({}, 200)], "mujoco": [({}, 200)]}}
+from .levels import CASE_LEVELS, LEVELS, SLIDER_CRANK_REFERENCE  # noqa: E402,F401  (the levels: levels.py)
 
 
 def log(msg):
@@ -93,7 +73,7 @@ class Run:
 
 
 def _create(backend, model, options):
-    from ..backends import create
+    from ...backends import create
     return create("fe" if backend == "fe+gs" else backend, model, **options)
 
 
@@ -293,7 +273,7 @@ RUNNERS = {"cantilever": (run_cantilever, cantilever_reference), "rotating_beam"
 
 # ---------------------------------------------------------------- driver
 def backend_list(requested=None) -> list[str]:
-    from .. import backends
+    from ... import backends
     names = [requested] if requested else [b for b in ("fe", "exudyn", "mujoco") if b in backends.names()]
     out = []
     for b in names:
@@ -308,7 +288,7 @@ def backend_list(requested=None) -> list[str]:
 def run_case(case, backend, levels=None, configs=None) -> list[Run]:
     """All discretisation levels of one backend on one case (``levels``: indices into LEVELS;
     ``configs``: the clearance case's configurations to run, default all)."""
-    from .. import backends
+    from ... import backends
     runner = RUNNERS[case][0]
     why = backends.unavailable_reason("fe" if backend == "fe+gs" else backend)
     table = CASE_LEVELS.get(case, LEVELS)[backend]

@@ -36,7 +36,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numba import njit
 
-from ..backends.contact import APPROACH_FLOOR, ContactLaw
+from ...backends.contact import APPROACH_FLOOR, ContactLaw
 
 # parameter vector layout (numba functions take one float array)
 _A, _L, _D, _MR, _IA, _MS, _GX, _GY, _W, _TH0, _C, _K, _N, _CHI, _MU, _VREG, _RJ = range(17)
@@ -297,7 +297,7 @@ class Mechanism:
         """From ``models/clearance_slider_crank.yaml`` (or a model of the same layout);
         ``changes``: ``omega``, ``radial``, ``stiffness``, ``restitution``, ``friction``, ``law``
         override the model's values."""
-        from ..models.loader import load_model
+        from ...models.loader import load_model
         m = load_model("clearance_slider_crank") if model is None else model
         crank, rod = m.member("crank"), m.member("rod")
         joint = m.clearance_joints()[0]

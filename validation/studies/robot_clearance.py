@@ -24,25 +24,23 @@ the model's hinge masses stand for), stiffness from the Hertz-type estimate for 
 journal in a bore that the slider-crank case uses (Flores), steel on steel (the model's E and ν),
 restitution 0.9 (Flores & Ambrósio's steel pin; Lankarani–Nikravesh is derived for c_r near 1).
 
-``python -m flexchaos.validation.robot_clearance [--joints E C] [--write-docs]`` computes the
+``flexchaos study robot-clearance [--joints E C]`` (``benchmarks/write_docs.py robot-clearance``: into the docs) computes the
 boundary of both pins and the full map and writes its table into docs/clearance.md ("The robot
 with a clearance", between generated markers).
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
-import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import FlexchaosError
-from ..models.schema import parse_point
+from ...errors import FlexchaosError
+from ...models.schema import parse_point
 
 MODEL = "controllable_robot"
 PINS = ("E", "C")                  # the elbow (DH joint 3) and the right crank's pin (loop 2)
@@ -65,7 +63,7 @@ def robot_clearance(joint: str, radial: float, model=None, *, stiffness: float |
                     restitution: float = RESTITUTION):
     """The robot (``controllable_robot`` or ``model``) with a clearance ``radial`` [m] on the pin
     ``joint`` (stiffness from :func:`hertz_stiffness` unless given)."""
-    from ..models.loader import load_model, validate_model
+    from ...models.loader import load_model, validate_model
     base = load_model(MODEL) if model is None else model
     d = base.model_dump(mode="json")
     names = [j["name"] for j in d["linkage"]["joints"]]
@@ -215,7 +213,7 @@ class Boundary:
 def load_boundary(model, joint: str, radius: float | None = None, phases: int = PHASES) -> Boundary:
     """The pin ``joint``'s reaction over one revolution at the radius (default the model's): G and
     H from two speeds (the reaction is affine in ω²), ω* and its phase."""
-    from ..models.motion import plan_motion
+    from ...models.motion import plan_motion
     R = model.trajectory.radius if radius is None else float(radius)
     phase = np.linspace(0.0, 2 * np.pi, phases, endpoint=False)
     F = []
@@ -278,9 +276,9 @@ def map_point(joint: str, radial: float, omega: float, *, radius: float | None =
     """fe on the robot with the clearance ``radial`` on ``joint`` at (R, ω): Benettin's largest
     exponent (``dynamical_system``), the contact statistics after the transient and the verdict;
     ``joint=None``: the ideal robot's exponent with the same settings (the baseline)."""
-    from ..analysis.benettin import benettin_lle
-    from ..backends import create
-    from ..models.loader import load_model
+    from ...analysis.benettin import benettin_lle
+    from ...backends import create
+    from ...models.loader import load_model
     s = settings
     t0 = time.perf_counter()
     m = (load_model(MODEL) if model is None else model) if joint is None else robot_clearance(joint, radial, model)
@@ -340,8 +338,8 @@ def _points(params, cache: Path, jobs, scheduler, progress, cached_only=False) -
     ``run_sweep`` (``--jobs``, resumable in ``cache/runs``)."""
     import hashlib
 
-    from ..analysis import run_sweep
-    from ..results import jsonable, write_bytes_atomic
+    from ...analysis import run_sweep
+    from ...results import jsonable, write_bytes_atomic
 
     def path(p):
         key = hashlib.sha256(json.dumps(jsonable(p), sort_keys=True).encode()).hexdigest()[:12]
@@ -409,7 +407,7 @@ def clearance_map(joints=PINS, radials=(5e-5, 2e-4), omegas=None, out_dir="out/r
     JSON-ready, with the conclusion in words."""
     from dataclasses import asdict
 
-    from ..models.loader import load_model
+    from ...models.loader import load_model
     t0 = time.perf_counter()
     base = load_model(MODEL) if model is None else model
     joints = list(joints)
@@ -621,7 +619,7 @@ def fig_clearance_map(S, out, save, Figure):
         ax[1].legend(fontsize=7)
     else:
         ax[1].axis("off")
-        ax[1].text(0.5, 0.5, "no map points in this preset\n(the map: python -m flexchaos.validation.robot_clearance)",
+        ax[1].text(0.5, 0.5, "no map points in this preset\n(the map: flexchaos study robot-clearance)",
                    ha="center", va="center")
     return [save(fig, out, "clearance_map_fe")]
 
@@ -630,8 +628,8 @@ def for_report(model, points, out, *, jobs: int = 1, scheduler=None) -> dict | N
     """The report's part: the boundary of the pins E and C that the model has, and fe's map on
     ``points`` ((pin, clearance [m], ω [rad/s]); none: the boundary only); None for a model without
     those pins or a circle trajectory; the bundled robot changed: the boundary only."""
-    from ..models.loader import load_model
-    from ..models.schema import CircleTrajectory
+    from ...models.loader import load_model
+    from ...models.schema import CircleTrajectory
     pins = {j.name for j in model.linkage.joints if j.type == "pin"}
     joints = [j for j in PINS if j in pins]
     if not joints or not isinstance(model.trajectory, CircleTrajectory):
@@ -643,13 +641,11 @@ def for_report(model, points, out, *, jobs: int = 1, scheduler=None) -> dict | N
                          scheduler=scheduler, progress=True, model=model, points=points)
 
 
-BEGIN, END = "<!-- robot-clearance:begin -->", "<!-- robot-clearance:end -->"
-DOCS = Path(__file__).resolve().parents[1] / "docs" / "clearance.md"
 
 
 def docs_text(S: dict, took: float, step: list | None = None, engines: list | None = None) -> str:
     s = S["settings"]
-    text = [f"Generated by `python -m flexchaos.validation.robot_clearance --write-docs` ({took / 60:.0f} min on the "
+    text = [f"Generated by `python benchmarks/write_docs.py robot-clearance` ({took / 60:.0f} min on the "
             f"shared machine). The ideal pins' loads (R = {S['radius']:g} m):", "", _markdown(*_boundary_rows(S)), "",
             "min–max |F| over a revolution and the swing of its direction (w: winding number about zero):", "",
             _markdown(*_curve_rows(S))]
@@ -674,7 +670,7 @@ def docs_text(S: dict, took: float, step: list | None = None, engines: list | No
 
 def step_check(joint="C", radial=1e-4, omega=20.0, t_end=3.0, dts=(1e-3, 5e-4, 2.5e-4, 1.25e-4)) -> list:
     """fe's contact statistics against dt at a point that rattles (the second half of a run)."""
-    from ..backends import create
+    from ...backends import create
     sim = create("fe", robot_clearance(joint, radial))
     rows = []
     for dt in dts:
@@ -693,9 +689,9 @@ def engine_rows(backends=("fe", "exudyn", "mujoco"), joints=PINS, t_end: float =
     """Every installed backend on the robot with a clearance on each pin, from rest over ``t_end``:
     a tight stiff clearance (1 µm, 1e12 N/m^1.5) against the backend's own ideal robot, and the
     0.1 mm clearance's contact statistics; a refusal is a row with its reason."""
-    from ..backends import create, unavailable_reason
-    from ..errors import UnsupportedFeature
-    from ..models.loader import load_model
+    from ...backends import create, unavailable_reason
+    from ...errors import UnsupportedFeature
+    from ...models.loader import load_model
     robot = load_model(MODEL)
     rows = []
     for name in backends:
@@ -733,55 +729,3 @@ def _engine_table(rows, t_end) -> str:
                         f"{r['free_flight']:.3f}", f"{r['fn_mean']:.1f}", f"{r['fn_max']:.0f}", f"{r['wall_s']:.0f} s"])
     return _markdown(["backend", "pin", f"tight 1 µm vs its ideal robot (wrist y, {t_end:g} s)", "0.1 mm: free flight",
                       "mean F_n [N]", "peak F_n [N]", "wall (3 runs)"], out)
-
-
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m flexchaos.validation.robot_clearance",
-                                 description="The paper's robot with a clearance joint: load boundary and fe's map")
-    ap.add_argument("--joints", nargs="+", default=list(PINS))
-    ap.add_argument("--radials", nargs="+", type=float, default=[5e-5, 2e-4],
-                    help="clearances [m] (0.1 mm: the paper preset's points)")
-    ap.add_argument("--omegas", nargs="+", type=float, default=None, help="speeds [rad/s]")
-    ap.add_argument("--boundary-only", action="store_true", help="the cheap load boundary, no fe runs")
-    ap.add_argument("--cached-only", action="store_true", help="only the map points already computed in --out")
-    ap.add_argument("--step-check", action="store_true", help="also fe's statistics against dt at a rattling point")
-    ap.add_argument("--engines", action="store_true", help="also every installed backend on the robot with a "
-                                                            "clearance (0.05 s from rest; exudyn and mujoco take minutes)")
-    ap.add_argument("--reuse", action="store_true", help="the step check and engine rows of the last run in --out")
-    ap.add_argument("--jobs", type=int, default=1)
-    ap.add_argument("--out", default="out/robot_clearance")
-    ap.add_argument("--write-docs", action="store_true", help="write the tables into docs/clearance.md")
-    a = ap.parse_args(argv)
-    t0 = time.perf_counter()
-    try:
-        S = clearance_map(a.joints, () if a.boundary_only else a.radials, a.omegas, a.out, jobs=a.jobs,
-                          cached_only=a.cached_only)
-        step = step_check() if a.step_check else None
-        engines = engine_rows() if a.engines else None
-        if a.reuse and (Path(a.out) / "robot_clearance.json").is_file():
-            last = json.loads((Path(a.out) / "robot_clearance.json").read_text())
-            step, engines = step or last.get("step_check"), engines or last.get("engines")
-    except FlexchaosError as exc:
-        print(f"robot_clearance: error: {exc}", file=sys.stderr)
-        return 2
-    out = Path(a.out)
-    out.mkdir(parents=True, exist_ok=True)
-    from ..results import jsonable
-    (out / "robot_clearance.json").write_text(json.dumps(jsonable({**S, "step_check": step, "engines": engines}),
-                                                         indent=1))
-    text = docs_text(S, time.perf_counter() - t0, step, engines)
-    print(text)
-    if a.write_docs:
-        import re
-        doc = DOCS.read_text()
-        if BEGIN not in doc:
-            print(f"{DOCS}: no {BEGIN} marker", file=sys.stderr)
-            return 2
-        doc = re.sub(re.escape(BEGIN) + r".*?" + re.escape(END), lambda _: f"{BEGIN}\n{text}{END}", doc, flags=re.S)
-        DOCS.write_text(doc)
-        print(f"wrote {DOCS}", file=sys.stderr)
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

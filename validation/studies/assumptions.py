@@ -24,9 +24,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..backends import create
-from ..models.schema import INERTIA_RATIO_RANGE
-from .calibration import calibrate, with_parameter
+from ...backends import create
+from ...models.schema import INERTIA_RATIO_RANGE
+from ..calibration import calibrate, with_parameter
 
 CHANNELS = ("x", "y", "rz")
 ZETAS = (0.005, 0.01, 0.02, 0.05)
@@ -164,7 +164,7 @@ def assumptions_table(model, *, t_end: float, t_transient: float, keys=None, rad
         with ctx(f"fe: assumptions table, {v.label}"):
             rows.append(evaluate(v, t_end=t_end, t_transient=t_transient))
             if radii is not None and v.key in STRUCTURAL:
-                from .report.tasks import f1_on_circle
+                from ..report.tasks import f1_on_circle
                 sim = create("fe", v.model)
                 f1R.append({"key": v.key, "label": v.label,
                             "f1_mean": [float(np.mean(f1_on_circle(sim, float(R), n_poses))) for R in radii]})
