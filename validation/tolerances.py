@@ -16,6 +16,8 @@ class Tolerance:
 
     def passed(self, value: float, reference: float) -> bool:
         if self.rel is not None:
+            if reference == 0:           # no relative difference to a zero: only zero itself agrees
+                return value == 0
             return abs(value / reference - 1.0) <= self.rel
         return abs(value - reference) <= self.abs
 

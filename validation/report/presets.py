@@ -112,10 +112,13 @@ class Preset:
         periodic = w0 is not None and w0 > 0 and (getattr(traj, "kind", "constant_speed") == "constant_speed")
         dt0 = float(model.solver.dt)
 
+        def steps(x, k=1):       # a duration on the model's time grid (every backend advances in its steps),
+            return max(k, k * round(x / (k * dt0))) * dt0     # a multiple of k steps
+
         def ben(b, fe):
             dt = nice(min(dt0, FE_MAX_DT)) if fe else None
-            return {"dt": dt, "t_transient": nice(b["t_transient"] * T0), "t_total": nice(b["t_total"] * T0),
-                    "renorm_interval": nice(b["renorm_interval"] * T0)}
+            return {"dt": dt, "t_transient": steps(b["t_transient"] * T0), "t_total": steps(b["t_total"] * T0, 2),    # its half aligns the estimate
+                    "renorm_interval": steps(b["renorm_interval"] * T0)}
         radii = tuple(nice(f * R0) for f in self.radii) if R0 is not None else ()
         omegas = tuple(nice(f * w0) for f in self.omegas) if periodic else ()
         bif = tuple(nice(f * w0 / (2 * math.pi), 4) for f in self.bif_freqs) if periodic else ()

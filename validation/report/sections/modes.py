@@ -14,6 +14,22 @@ from ..section import Caption, ReportSection
 N_MODES = 6
 
 
+#: frequencies below this fraction of the largest one computed are the free journals' rigid-body
+#: modes (measured 6e-5 to 3e-4 Hz on fe and exudyn against 17.8 Hz on a crank-rocker with a clearance pin)
+FREE_MODE_FRACTION = 1e-3
+
+
+def elastic_modes(md, n_free: int):
+    """The modes without the free journals' rigid-body modes (a backend that resolves the clearance at
+    the frozen pose reports its journals' free motion as modes near 0 Hz; one that holds it, none):
+    at most ``n_free`` of them, each below FREE_MODE_FRACTION of the largest frequency. Returns the
+    modes and the frequencies dropped."""
+    f = md.frequency_hz.values
+    free = [k for k in range(min(n_free, f.size)) if f[k] < FREE_MODE_FRACTION * f.max()]
+    keep = [k for k in range(f.size) if k not in free]
+    return md.isel(mode=keep), [float(f[k]) for k in free]
+
+
 class Modes(ReportSection):
     name = "modes"
     captions = (Caption(
@@ -24,14 +40,19 @@ class Modes(ReportSection):
 
     def compute(self, ctx):
         S, out = ctx.S, ctx.out
+        n_free = 2 * len(ctx.model.clearance_joints())      # a journal moves freely in its clearance: x, y
         for name, sim in ctx.sims.items():
             t0 = time.perf_counter()
             with ctx.timer(f"{name}: modes"):
-                md = sim.modes(n=N_MODES)
+                md = sim.modes(n=N_MODES + n_free)
+            B = S["backends"][name]
+            if n_free:
+                md, dropped = elastic_modes(md, n_free)
+                B["free_journal_modes"] = dropped
+            md = md.isel(mode=slice(0, N_MODES))
             save(md, out / f"{name}_modes.nc")
             ctx.modes[name] = md
             f = [float(v) for v in md.frequency_hz.values]
-            B = S["backends"][name]
             B["f1_test_pose_hz"], B["frequencies_hz"] = f[0], f
             B["wall_s"] = time.perf_counter() - t0
             S["checks"] += reference_checks(ctx.model, name, modes=md, kinds=("frequency_hz", "damping_ratio"))
