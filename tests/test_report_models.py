@@ -149,3 +149,28 @@ def test_report_refuses_a_misspelt_backend_and_preset_at_once(tmp_path, capsys):
     assert rc == 2 and "unknown preset" in capsys.readouterr().err
     rc = main(["report", "--backends", "fe", "--out", str(tmp_path / "no" / "such" / "dir")])
     assert rc == 2 and not (tmp_path / "no").exists()
+
+
+def test_free_journal_modes_are_left_out_of_the_frozen_pose_comparison():
+    """A clearance pin leaves its journal free at a frozen pose: fe and exudyn report that motion as
+    modes near 0 Hz, mujoco does not; the report compares the elastic modes (and a relative check
+    against a zero never divides by it)."""
+    import numpy as np
+    import xarray as xr
+
+    from flexchaos.validation.report.sections.modes import elastic_modes
+    from flexchaos.validation.tolerances import Tolerance
+    md = xr.Dataset({"frequency_hz": ("mode", np.array([1.7e-4, 2.2e-4, 17.8, 58.3]))})
+    kept, dropped = elastic_modes(md, 2)
+    assert list(kept.frequency_hz.values) == [17.8, 58.3] and dropped == [1.7e-4, 2.2e-4]
+    kept, dropped = elastic_modes(xr.Dataset({"frequency_hz": ("mode", np.array([17.7, 58.3, 103.0]))}), 2)
+    assert dropped == [] and kept.sizes["mode"] == 3
+    assert Tolerance(rel=0.02).passed(0.0, 0.0) and not Tolerance(rel=0.02).passed(1e-3, 0.0)
+
+
+def test_an_oversampled_record_is_strided_but_never_below_the_indicators_minimum():
+    from flexchaos.validation.report.sections.exponents import MIN_SAMPLES, record_stride
+    assert record_stride(load_model("controllable_robot")) == 1            # 400 samples per period
+    cl = load_model("clearance_slider_crank")                              # 12 000 per revolution
+    assert record_stride(cl) == 12 and record_stride(cl, 36000) == 12
+    assert record_stride(cl, 3000) == 1 and record_stride(cl, 5 * MIN_SAMPLES) == 5

@@ -219,6 +219,8 @@ def checks_table(S):
 def notes(S) -> list:
     """What did not run: skipped backends and failed sweep points (each with its reason)."""
     out = [Para(f"Skipped `{k}`: {v}") for k, v in S["skipped"].items()]
+    if (S.get("animation") or {}).get("not_drawn"):
+        out.append(Para(f"The animation is not drawn: {S['animation']['not_drawn']}."))
     out += [Para(f"Failed sweep point `{n}` {f['sweep']}[{f['index']}] ({json.dumps(f['params'])}): {f['error']}",
                  cls="failed")
             for n, B in S["backends"].items() for f in B.get("sweeps", {}).get("failed_points", [])]

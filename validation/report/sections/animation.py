@@ -7,6 +7,11 @@ from ..figures import animation
 from ..section import Caption, ReportSection
 
 
+#: the animation's cost bound: its two periods at the model's step on every backend (a contact step of
+#: 1e-5 s on a 0.67-s crank period is 1.3e5 steps, 240 s on the three backends)
+MAX_STEPS = 5e4
+
+
 class Animation(ReportSection):
     name = "animation"
     captions = (Caption(
@@ -23,6 +28,13 @@ class Animation(ReportSection):
         return ctx.plan.periodic
 
     def compute(self, ctx):
+        import math
+        m = ctx.model
+        steps = 2 * 2 * math.pi / abs(m.trajectory.omega) / m.solver.dt       # one period from rest, one drawn
+        if steps > MAX_STEPS:
+            ctx.S["animation"] = {"not_drawn": f"two periods of the motion are {steps:.3g} steps at the model's dt = "
+                                               f"{m.solver.dt:g} s on every backend (more than {MAX_STEPS:g})"}
+            return
         with ctx.timer("animation"):
             ctx.figs["animation"], ctx.S["animation"] = animation(ctx.model, ctx.sims, ctx.out)
 

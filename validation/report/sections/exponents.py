@@ -9,6 +9,7 @@ import numpy as np
 
 import math
 
+from ....analysis._util import AnalysisInputError
 from ....analysis.indicators import CHANNELS, rosenstein_sets, zero_one_channels
 from ....errors import SimulationError
 from ...tolerances import TOLERANCES, check
@@ -58,14 +59,23 @@ def channel_series(ds, key):
 SAMPLES_PER_PERIOD = 1000
 
 
-def record_stride(model) -> int:
-    """The stride that leaves at most SAMPLES_PER_PERIOD samples per period of the model's motion."""
+#: samples a strided record keeps at least (the 0-1 test needs 100, Rosenstein's verdict some
+#: thousands): a short record is strided less
+MIN_SAMPLES = 2000
+
+
+def record_stride(model, n_samples: int | None = None) -> int:
+    """The stride that leaves at most SAMPLES_PER_PERIOD samples per period of the model's motion,
+    and at least MIN_SAMPLES of a record of ``n_samples``."""
     traj = model.trajectory
     if traj is None:
         return 1
     w = abs(getattr(traj, "omega", 0.0) or 0.0)
     period = 2 * math.pi / w if w > 0 else float(traj.t_end)
-    return max(1, int(math.ceil(period / (SAMPLES_PER_PERIOD * model.solver.dt) - 1e-9)))
+    k = max(1, int(math.ceil(period / (SAMPLES_PER_PERIOD * model.solver.dt) - 1e-9)))
+    if n_samples is not None:
+        k = max(1, min(k, n_samples // MIN_SAMPLES))
+    return k
 
 
 def zero_one_summary(z) -> dict:
@@ -133,11 +143,11 @@ class Exponents(ReportSection):
         # per backend, the Rosenstein curves already computed on its response: the paper-style estimates
         # and the sensitivity rows that embed the same series the same way reuse them (the same numbers)
         ctx.ros_cache.update({name: {} for name in ctx.responses})
-        stride = record_stride(ctx.model)
         for name, ds in ctx.responses.items():
             with ctx.timer(f"{name}: Rosenstein, 0-1 test, surrogates"):
                 d = ds.sel(time=slice(P.t_transient, None))
                 B = S["backends"][name]
+                stride = record_stride(ctx.model, d.time.size)
                 if stride > 1:
                     d = d.isel(time=slice(None, None, stride))
                     B["indicator_stride"] = {"stride": stride, "dt": float(d.time[1] - d.time[0]), "why": (
@@ -152,11 +162,19 @@ class Exponents(ReportSection):
                 # whether each estimate has neighbours at all (a periodic record repeats to the integrator's error)
                 B["estimable_detail"] = {k: estimable(r, channel_series(d, k)) for k, r in ros.items()}
                 B["estimable"] = {k: v["estimable"] for k, v in B["estimable_detail"].items()}
-                B["zero_one"] = {"main_run": {c: zero_one_summary(z) for c, z in zero_one_channels(d, seed=0).items()}}
+                try:
+                    main_run = {c: zero_one_summary(z) for c, z in zero_one_channels(d, seed=0).items()}
+                except AnalysisInputError as exc:      # fewer samples than the test takes at all: said, not hidden
+                    main_run = {c: {"K": None, "verdict": "too short", "n_used": int(d.time.size),
+                                    "sampling": "main run", "notes": [str(exc)]} for c in CHANNELS}
+                B["zero_one"] = {"main_run": main_run}
                 B["zero_one_K"] = {c: B["zero_one"]["main_run"][c]["K"] for c in CHANNELS}
-                sur = surrogate_test(d, channel="x", null="iaaft", n_surrogates=P.n_surrogates, seed=0)
-                B["surrogate_x"] = {"p_value": sur.p_value, "rejected": bool(sur.rejected), "rank": int(sur.rank),
-                                    "n_surrogates": sur.n_surrogates, "null": sur.null}
+                try:
+                    sur = surrogate_test(d, channel="x", null="iaaft", n_surrogates=P.n_surrogates, seed=0)
+                    B["surrogate_x"] = {"p_value": sur.p_value, "rejected": bool(sur.rejected), "rank": int(sur.rank),
+                                        "n_surrogates": sur.n_surrogates, "null": sur.null}
+                except AnalysisInputError as exc:
+                    B["surrogate_x_error"] = str(exc)
         paper = ctx.publication.rosenstein_mle if ctx.publication else {}
         ctx.figs["divergence"] = divergence_figures(ctx.ros_all, ctx.out, paper)
         for name, sim in ctx.sims.items():

@@ -34,8 +34,9 @@ def specs(ctx) -> dict:
     P, out = ctx.plan, ctx.out
     t_sweep = P.sweep_t_end or P.t_end
     base = {"model": ctx.model_ref, "model_hash": ctx.model.hash}
+    # records of at least MIN_PERIODS periods: the period's stride (only where it strides: the same folders as before)
     stride = record_stride(ctx.model)
-    ind = {"stride": stride} if stride > 1 else {}     # only where it strides: the same folders as before
+    ind = {"stride": stride} if stride > 1 else {}
     res = {}
     for name in names(ctx):
         b = {**base, "backend": name}
