@@ -174,3 +174,26 @@ def test_an_oversampled_record_is_strided_but_never_below_the_indicators_minimum
     cl = load_model("clearance_slider_crank")                              # 12 000 per revolution
     assert record_stride(cl) == 12 and record_stride(cl, 36000) == 12
     assert record_stride(cl, 3000) == 1 and record_stride(cl, 5 * MIN_SAMPLES) == 5
+
+
+def test_records_of_a_fine_contact_step_stay_within_the_step_budget():
+    """A clearance mechanism at a contact step on a slow crank: the once-per-period 0-1 record and
+    the sweep points are capped (and say so) instead of running for hours; the paper's robot and
+    the bundled clearance slider-crank keep every period the preset asks for."""
+    from flexchaos.validation.report.sections.exponents import ZERO_ONE_STEP_BUDGET, zero_one_periods
+    from flexchaos.validation.report.sections.sweeps import bif_samples
+    for name in ("controllable_robot", "clearance_slider_crank"):
+        m = load_model(name)
+        assert zero_one_periods(m, plan(m, "quick")) == 1000
+    data = yaml.safe_load((BUNDLED_DIR / "crank_rocker.yaml").read_text())
+    data["solver"]["dt"] = 1e-5                                         # a contact step on a 0.67-s period
+    m = load_model_data(data)
+    P = plan(m, "quick")
+    n = zero_one_periods(m, P)
+    assert n < 1000 and (n + 1) * 2 * 3.14159 / m.trajectory.omega / 1e-5 <= ZERO_ONE_STEP_BUDGET
+    assert min(bif_samples(P, f, 1e-5) for f in P.bif_freqs) >= 3 and bif_samples(P, P.bif_freqs[0], 1e-5) < 20
+
+
+def load_model_data(data):
+    from flexchaos.models.schema import RobotModel
+    return RobotModel.model_validate(data)
