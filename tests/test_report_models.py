@@ -190,8 +190,9 @@ def test_records_of_a_fine_contact_step_stay_within_the_step_budget():
     m = load_model_data(data)
     P = plan(m, "quick")
     n = zero_one_periods(m, P)
-    assert n < 1000 and (n + 1) * 2 * 3.14159 / m.trajectory.omega / 1e-5 <= ZERO_ONE_STEP_BUDGET
-    assert min(bif_samples(P, f, 1e-5) for f in P.bif_freqs) >= 3 and bif_samples(P, P.bif_freqs[0], 1e-5) < 20
+    dof = 34
+    assert n < 1000 and (n + 1) * 2 * 3.14159 / m.trajectory.omega / 1e-5 * dof <= ZERO_ONE_STEP_BUDGET
+    assert min(bif_samples(P, f, 1e-5, dof) for f in P.bif_freqs) >= 3 and bif_samples(P, P.bif_freqs[0], 1e-5, dof) < 20
 
 
 def load_model_data(data):

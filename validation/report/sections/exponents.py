@@ -90,19 +90,29 @@ def ros_summary(r):
              "mean_period": r.mean_period, "n_points": r.n_points}.items()}
 
 
-#: the most steps one sweep point may take at the model's dt (fe: 5e-6 to 1e-5 s of CPU per step of a
-#: small model, so 10-20 s): the paper's robot's longest point (paper-dense: 41 periods of 20 000
-#: steps) is within it; a contact step of 1e-5 s on a 0.67-s crank period is not
-STEP_BUDGET = 2e6
-#: the most steps of the once-per-period 0-1 record (fe alone; 70 s on the clearance slider-crank's
-#: 1000 revolutions of 12 000 steps, which it holds; a 0.67-s crank period at 1e-5 s would take 67 M)
-ZERO_ONE_STEP_BUDGET = 1.5e7
+#: the cost bound of one record, in steps x degrees of freedom of fe's model (a deterministic proxy
+#: of its CPU time: fe takes 1e-6 to 5e-6 s per step and degree of freedom, contacts included). A
+#: sweep point: the paper's robot's longest (paper-dense: 41 periods of 20 000 steps x 43 dof, 3.5e7)
+#: is within it.
+STEP_BUDGET = 4e7
+#: the once-per-period 0-1 record: the robot's 1000 periods (1.7e7), the clearance slider-crank's
+#: 1000 revolutions (2.4e7) and the crank-rocker's (4.5e7) are within it; a flexible crank-rocker with
+#: a clearance pin at 1e-5 s (66 700 steps per period x 36 dof) gets 20 periods instead of 1000
+ZERO_ONE_STEP_BUDGET = 5e7
 
 
-def zero_one_periods(model, P) -> int:
-    """The periods the once-per-period 0-1 record takes: the preset's, at most ZERO_ONE_STEP_BUDGET steps."""
+def model_dof(model) -> int:
+    """fe's degrees of freedom of ``model`` (the cost proxy's unit)."""
+    from ....backends import create
+    return max(1, int(getattr(create("fe", model), "n_dof", 1)))
+
+
+def zero_one_periods(model, P, dof: int | None = None) -> int:
+    """The periods the once-per-period 0-1 record takes: the preset's, within ZERO_ONE_STEP_BUDGET."""
+    dof = model_dof(model) if dof is None else dof
     steps = 2 * math.pi / abs(model.trajectory.omega) / model.solver.dt
-    return int(max(1, min(P.zero_one_periods, (ZERO_ONE_STEP_BUDGET - P.t_transient / model.solver.dt) // steps - 1)))
+    budget = ZERO_ONE_STEP_BUDGET / dof
+    return int(max(1, min(P.zero_one_periods, (budget - P.t_transient / model.solver.dt) // steps - 1)))
 
 
 def zero_one_stroboscopic(sim, P) -> dict:
@@ -113,15 +123,15 @@ def zero_one_stroboscopic(sim, P) -> dict:
     from ....analysis.zero_one import zero_one_test
     omega = abs(sim.model.trajectory.omega)
     period = 2 * np.pi / omega
-    n_periods = zero_one_periods(sim.model, P)
+    n_periods = zero_one_periods(sim.model, P, getattr(sim, "n_dof", None))
     t_end = P.t_transient + (n_periods + 1) * period
     ds = sim.simulate(t_end=t_end, progress=True)
     st = stroboscopic(ds["time"].values, np.column_stack([ds[c].values for c in CHANNELS]), omega=omega,
                       t_transient=P.t_transient)
     how = f"once per trajectory period T = {period:.4g} s after {P.t_transient:g} s, {st.values.shape[0]} periods"
     if n_periods < P.zero_one_periods:
-        how += (f" (of the preset's {P.zero_one_periods}: the record is capped at {ZERO_ONE_STEP_BUDGET:g} steps of the "
-                f"model's dt = {sim.model.solver.dt:g} s)")
+        how += (f" (of the preset's {P.zero_one_periods}: the record is capped at {ZERO_ONE_STEP_BUDGET:g} steps x "
+                f"degrees of freedom at the model's dt = {sim.model.solver.dt:g} s)")
     out = {}
     for k, c in enumerate(CHANNELS):
         try:
@@ -199,7 +209,8 @@ class Exponents(ReportSection):
         for name, sim in ctx.sims.items():
             if name not in P.zero_one_backends or P.zero_one_periods < 1:
                 continue
-            with ctx.timer(f"{name}: 0-1 test once per period ({zero_one_periods(ctx.model, P)} periods)"):
+            n01 = zero_one_periods(ctx.model, P, getattr(sim, "n_dof", None))
+            with ctx.timer(f"{name}: 0-1 test once per period ({n01} periods)"):
                 B = S["backends"][name]
                 try:
                     strobe = zero_one_stroboscopic(sim, P)

@@ -16,7 +16,7 @@ from .. import tasks
 from ..figures import figure_class, save as save_figure
 from ..presets import MIN_PERIODS
 from ..section import Caption, ReportSection
-from .exponents import STEP_BUDGET, record_stride
+from .exponents import STEP_BUDGET, model_dof, record_stride
 
 #: the order in which the background process (--jobs >= 2) runs each backend's sweeps: the longest points first
 ORDER = ("mle_w", "bif", "mle_R", "f1_R")
@@ -48,31 +48,32 @@ def specs(ctx) -> dict:
                           [{**b, "radius": float(R), "t_end": t_sweep, "t_transient": P.t_transient, **ind}
                            for R in P.radii])
         dt = ctx.model.solver.dt
+        dof = getattr(ctx.sims.get("fe"), "n_dof", None) or model_dof(ctx.model)
         if P.omegas:
             # at least MIN_PERIODS periods after the transient, so that slow motions leave Rosenstein enough
             # samples beyond its temporal exclusion (one mean period); at most STEP_BUDGET steps
             d["mle_w"] = ("exponents vs ω", "mle_w", tasks.chaos_indicators,
                           [{**b, "omega": float(w), "t_end": min(max(t_sweep, P.t_transient + MIN_PERIODS * 2 * np.pi / w),
-                                                                 budget_t(dt, t_sweep)),
+                                                                 budget_t(dt, t_sweep, dof)),
                             "t_transient": P.t_transient, **ind} for w in P.omegas])
         if P.bif_freqs:
             d["bif"] = ("bifurcation over the excitation frequency", "bifurcation", tasks.bifurcation_point,
                         [{**b, "frequency_hz": float(f), "transient_periods": P.bif_transient_periods(f),
-                          "samples": bif_samples(P, f, dt), "dt": dt} for f in P.bif_freqs])
+                          "samples": bif_samples(P, f, dt, dof), "dt": dt} for f in P.bif_freqs])
         res[name] = {k: (label, func, params, out / "sweeps" / f"{name}_{folder}-{_digest(params)}")
                      for k, (label, folder, func, params) in d.items()}
     return res
 
 
-def budget_t(dt: float, at_least: float) -> float:
-    """The longest record within STEP_BUDGET steps of ``dt`` (never shorter than ``at_least``)."""
-    return max(at_least, STEP_BUDGET * dt)
+def budget_t(dt: float, at_least: float, dof: int = 1) -> float:
+    """The longest record within STEP_BUDGET steps x ``dof`` at ``dt`` (never shorter than ``at_least``)."""
+    return max(at_least, STEP_BUDGET / dof * dt)
 
 
-def bif_samples(P, f: float, dt: float) -> int:
-    """Periods sampled at excitation frequency ``f``: the preset's, within STEP_BUDGET steps (at least 3)."""
+def bif_samples(P, f: float, dt: float, dof: int = 1) -> int:
+    """Periods sampled at excitation frequency ``f``: the preset's, within STEP_BUDGET (at least 3)."""
     per = 1.0 / (f * dt)                                   # steps per period
-    room = int(STEP_BUDGET // per) - P.bif_transient_periods(f)
+    room = int(STEP_BUDGET / dof // per) - P.bif_transient_periods(f)
     return max(3, min(P.bif_samples, room))
 
 
