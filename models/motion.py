@@ -55,6 +55,16 @@ def _serial_drivers(model: RobotModel, jm_theta, jm_dtheta, jm_ddtheta):
 PHASE_SAMPLES = 4096     # samples per revolution of the phase table (interpolation error ~1e-12 m)
 
 
+def motion_period(model: RobotModel) -> float | None:
+    """The period 2π/|ω| of the model's motion where it repeats (a circle; a motor at constant
+    speed), else None (no trajectory, a spin-up)."""
+    traj = model.trajectory
+    if isinstance(traj, CircleTrajectory) or (isinstance(traj, MotorProfile) and traj.kind == "constant_speed"):
+        w = abs(float(traj.omega))
+        return 2 * np.pi / w if w > 0 else None
+    return None
+
+
 def plan_motion(model: RobotModel, t, *, radius: float | None = None, omega: float | None = None,
                 linkage: Linkage | None = None, exact: bool | None = None) -> RigidMotion:
     """The rigid motion along the model's trajectory (optionally with another radius/omega).
@@ -137,6 +147,20 @@ class PeriodicSpline:
         return W @ self.table
 
 
+class _SplinedColumns:
+    """Named column blocks (each N × k over one period) splined together: called at phases x, the
+    blocks' values there by name."""
+
+    def __init__(self, parts: dict):
+        self.spline = PeriodicSpline(np.concatenate(list(parts.values()), axis=1))
+        edges = np.cumsum([0] + [v.shape[1] for v in parts.values()])
+        self.cols = {k: slice(a, b) for k, a, b in zip(parts, edges[:-1], edges[1:])}
+
+    def __call__(self, x) -> dict:
+        Y = self.spline(x)
+        return {k: Y[:, c] for k, c in self.cols.items()}
+
+
 class _PhaseTable:
     """One revolution of a circle trajectory at ω = 1, sampled on a periodic phase grid."""
 
@@ -154,13 +178,10 @@ class _PhaseTable:
             raise KinematicsError(f"the circle trajectory does not return to its start pose after one revolution "
                                   f"(difference {self.closure:.3g})")
         # periodic: the motion returns to its start after one revolution (the last sample is not used)
-        self.spline = PeriodicSpline(np.concatenate(list(parts.values()), axis=1))
-        edges = np.cumsum([0] + [v.shape[1] for v in parts.values()])
-        self.cols = {k: slice(a, b) for k, a, b in zip(parts, edges[:-1], edges[1:])}
+        self.spline = _SplinedColumns(parts)
 
     def at(self, t, w) -> RigidMotion:
-        Y = self.spline(w * t)
-        s = {k: Y[:, c] for k, c in self.cols.items()}
+        s = self.spline(w * t)
         bodies = LinkageMotion(self.lk, t, s["q"], w * s["qd"], w * w * s["qdd"])
         traj = self.model.trajectory
         p, _, _ = circle_path(traj, t, self.radius, w)
@@ -193,14 +214,11 @@ class _MotorTable:
         self.turns = turns
         parts = dict(q=L.q - np.outer(phase, turns["q"]), qd=L.qd, qdd=L.qdd,
                      ma=m1.motor_angle - np.outer(phase, turns["ma"]), mr=m1.motor_rate, mc=m1.motor_acc)
-        self.spline = PeriodicSpline(np.concatenate(list(parts.values()), axis=1))
-        edges = np.cumsum([0] + [v.shape[1] for v in parts.values()])
-        self.cols = {k: slice(a, b) for k, a, b in zip(parts, edges[:-1], edges[1:])}
+        self.spline = _SplinedColumns(parts)
 
     def at(self, t, w) -> RigidMotion:
         x = w * np.asarray(t, float)
-        Y = self.spline(x)
-        s = {k: Y[:, c] for k, c in self.cols.items()}
+        s = self.spline(x)
         q = s["q"] + np.outer(x, self.turns["q"])
         ma = s["ma"] + np.outer(x, self.turns["ma"])
         bodies = LinkageMotion(self.lk, t, q, w * s["qd"], w * w * s["qdd"])
@@ -210,25 +228,24 @@ class _MotorTable:
         return RigidMotion(t, bodies, self.names, ma, w * s["mr"], w * w * s["mc"], None, settings)
 
 
-def _motor_table(model, lk) -> _MotorTable:
-    key = (model.hash, "motor")
-    if key not in _TABLES:
-        if len(_TABLES) > 32:
-            _TABLES.clear()
-        _TABLES[key] = _MotorTable(model, lk)
-    return _TABLES[key]
-
-
 _TABLES: dict = {}
 
 
-def _phase_table(model, radius, lk) -> _PhaseTable:
-    key = (model.hash, float(radius))
+def _table(key, make):
+    """One phase table per key (model hash and radius, or the motor), built on first use."""
     if key not in _TABLES:
         if len(_TABLES) > 32:
             _TABLES.clear()
-        _TABLES[key] = _PhaseTable(model, radius, lk)
+        _TABLES[key] = make()
     return _TABLES[key]
+
+
+def _phase_table(model, radius, lk) -> _PhaseTable:
+    return _table((model.hash, float(radius)), lambda: _PhaseTable(model, radius, lk))
+
+
+def _motor_table(model, lk) -> _MotorTable:
+    return _table((model.hash, "motor"), lambda: _MotorTable(model, lk))
 
 
 def resolve_pose(model: RobotModel, pose) -> Pose:
@@ -281,4 +298,4 @@ def pose_motion(model: RobotModel, pose=None, linkage: Linkage | None = None) ->
     return RigidMotion(np.zeros(1), bodies, lk.motor_names, ang, z, z, None, {"pose": p.model_dump(exclude_none=True)})
 
 
-__all__ = ["RigidMotion", "plan_motion", "pose_motion", "resolve_pose", "PLANE_AXES"]
+__all__ = ["RigidMotion", "plan_motion", "motion_period", "pose_motion", "resolve_pose", "PLANE_AXES"]

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-
 import math
 import re
 from typing import Annotated, Literal, Optional, Union
@@ -331,10 +330,6 @@ class ReferenceTolerance(_Base):
         if (self.rel is None) == (self.abs is None):
             raise ValueError("give exactly one of 'rel' or 'abs'")
         return self
-
-
-#: the quantities a reference can name: what the report computes for every backend
-REFERENCE_QUANTITIES = ("frequency_hz", "damping_ratio", "rms", "largest_exponent")
 
 
 class Reference(_Base):

@@ -18,7 +18,7 @@ import numpy as np
 
 from ..models.kinematics import PLANE_AXES, SerialArm, dh_transform
 from ..models.linkage import Linkage
-from ..models.motion import plan_motion, pose_motion
+from ..models.motion import motion_period, plan_motion, pose_motion
 from ..models.schema import CircleTrajectory, RobotModel, parse_point
 from ..models.trajectory import circle_path
 
@@ -364,12 +364,9 @@ def motion_frames(sim, *, periods_before: int = 1, n_frames: int = 40):
 
     from ..results import frames_dataset
     m = sim.model
-    traj = m.trajectory
-    periodic = isinstance(traj, CircleTrajectory) or (
-        traj is not None and getattr(traj, "kind", None) == "constant_speed" and traj.omega != 0)
-    if not periodic:
+    T, dt = motion_period(m), m.solver.dt
+    if T is None:
         return None
-    T, dt = 2 * np.pi / abs(traj.omega), m.solver.dt
     step = max(1, round(T / n_frames / dt)) * dt             # frames on the model's time grid
     n = int(round(T / step))
     t0 = round(periods_before * T / dt) * dt

@@ -21,7 +21,7 @@ from ...results import jsonable, package_versions
 from . import page
 from .figures import say, write_text
 from .presets import plan as make_plan
-from .section import Context, Parts
+from .section import Context, Parts, Timer
 from .sections import SECTIONS
 
 
@@ -87,7 +87,7 @@ def run_report(model="controllable_robot", backends=("fe", "exudyn", "mujoco"), 
             say(f"skipping {name}: {why}")
             S["skipped"][name] = why
             continue
-        with _timer(walls, f"{name}: build"):
+        with Timer(walls, f"{name}: build"):
             sims[name] = create(name, m)
         S["backends"][name] = {}
     if not sims:
@@ -106,7 +106,7 @@ def run_report(model="controllable_robot", backends=("fe", "exudyn", "mujoco"), 
         say(f"sweeps started in the background ({len(items)} sweeps, {jobs} workers)")
     try:
         for s in active:
-            if s.name == "verdict" or s.applies(ctx):     # a backend whose run failed may change what applies
+            if s.applies(ctx):      # asked again: a backend whose response run failed may change what applies
                 s.compute(ctx)
     finally:
         if ctx.prefetch is not None:
@@ -127,11 +127,6 @@ def run_report(model="controllable_robot", backends=("fe", "exudyn", "mujoco"), 
     write_text(out / "index.html", page.html_page(S, figs, out))
     say(f"written to {out} in {S['wall_s']:.1f} s")
     return S
-
-
-def _timer(walls, label):
-    from .section import Timer
-    return Timer(walls, label)
 
 
 def _refuse_other_model(out: Path, m):

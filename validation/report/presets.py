@@ -18,6 +18,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ...errors import FlexchaosError
+from ...models.motion import motion_period
 
 #: fe's largest Newmark step for model-based exponents: above it its Newmark lets the stiff modes
 #: ring instead of damping them (docs/fe.md; the same bound as backends/fe/floquet.py's MAX_DT)
@@ -109,7 +110,7 @@ class Preset:
         T0 = float(traj.t_end)
         R0 = getattr(traj, "radius", None)
         w0 = float(traj.omega) if getattr(traj, "omega", None) else None
-        periodic = w0 is not None and w0 > 0 and (getattr(traj, "kind", "constant_speed") == "constant_speed")
+        periodic = motion_period(model) is not None and w0 > 0      # the grids are multiples of a positive speed
         dt0 = float(model.solver.dt)
 
         def steps(x, k=1):       # a duration on the model's time grid (every backend advances in its steps),

@@ -22,24 +22,15 @@ def simulator(backend: str, model: str, model_hash: str):
     return create(backend, m)
 
 
-#: samples per revolution on which the poses of one revolution are solved (a linkage followed on a
-#: coarser grid can jump between its assembly modes between two samples)
-POSE_GRID = 256
-
-
 def period_poses(sim, n_poses: int, radius=None) -> list:
     """``n_poses`` frozen poses spread evenly along one period of the motion (phases 2πk/n from its
     start): DH angles for a serial chain, motor angles [deg] otherwise."""
     from ...models.motion import plan_motion
     n = int(n_poses)
+    rm = plan_motion(sim.model, np.linspace(0, 2 * np.pi, n, endpoint=False), radius=radius, omega=1.0, exact=True)
     if sim.model.serial is not None:
-        rm = plan_motion(sim.model, np.linspace(0, 2 * np.pi, n, endpoint=False), radius=radius, omega=1.0, exact=True)
         return [list(rm.joints.theta[k, :5]) for k in range(n)]
-    sub = max(1, -(-POSE_GRID // n))
-    rm = plan_motion(sim.model, np.linspace(0, 2 * np.pi, n * sub, endpoint=False), radius=radius, omega=1.0,
-                     exact=True)
-    return [{m: float(np.degrees(rm.motor_angle[k * sub, i])) for i, m in enumerate(rm.motor_names)}
-            for k in range(n)]
+    return [{m: float(np.degrees(rm.motor_angle[k, i])) for i, m in enumerate(rm.motor_names)} for k in range(n)]
 
 
 def f1_on_circle(sim, radius, n_poses: int) -> list:

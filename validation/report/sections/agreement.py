@@ -9,14 +9,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...studies.family import LINEAR_LIMIT     # fe's linear regime: peak elastic deflection / output member
 from ...tolerances import TOLERANCES, Tolerance
 from ..document import Para, Strong, Table
 from ..section import ReportSection
 
 N_MODES = 3
 CHANNELS = ("x", "y", "rz")
-#: the linear regime of fe's KED model (peak elastic deflection of the output point / its member's length)
-LINEAR_LIMIT = 0.005
 
 
 def pair_tolerance(kind: str, a: str, b: str) -> Tolerance | None:

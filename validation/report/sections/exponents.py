@@ -12,6 +12,7 @@ import math
 from ....analysis._util import AnalysisInputError
 from ....analysis.indicators import CHANNELS, rosenstein_sets, zero_one_channels
 from ....errors import SimulationError
+from ....models.motion import motion_period
 from ...tolerances import TOLERANCES, check
 from .. import tasks
 from ..figures import figure_class, save as save_figure
@@ -70,8 +71,7 @@ def record_stride(model, n_samples: int | None = None) -> int:
     traj = model.trajectory
     if traj is None:
         return 1
-    w = abs(getattr(traj, "omega", 0.0) or 0.0)
-    period = 2 * math.pi / w if w > 0 else float(traj.t_end)
+    period = motion_period(model) or float(traj.t_end)
     k = max(1, int(math.ceil(period / (SAMPLES_PER_PERIOD * model.solver.dt) - 1e-9)))
     if n_samples is not None:
         k = max(1, min(k, n_samples // MIN_SAMPLES))
@@ -110,7 +110,7 @@ def model_dof(model) -> int:
 def zero_one_periods(model, P, dof: int | None = None) -> int:
     """The periods the once-per-period 0-1 record takes: the preset's, within ZERO_ONE_STEP_BUDGET."""
     dof = model_dof(model) if dof is None else dof
-    steps = 2 * math.pi / abs(model.trajectory.omega) / model.solver.dt
+    steps = motion_period(model) / model.solver.dt
     budget = ZERO_ONE_STEP_BUDGET / dof
     return int(max(1, min(P.zero_one_periods, (budget - P.t_transient / model.solver.dt) // steps - 1)))
 
@@ -121,8 +121,8 @@ def zero_one_stroboscopic(sim, P) -> dict:
     from ....analysis._util import AnalysisInputError
     from ....analysis.phase import stroboscopic
     from ....analysis.zero_one import zero_one_test
-    omega = abs(sim.model.trajectory.omega)
-    period = 2 * np.pi / omega
+    period = motion_period(sim.model)
+    omega = 2 * np.pi / period
     n_periods = zero_one_periods(sim.model, P, getattr(sim, "n_dof", None))
     t_end = P.t_transient + (n_periods + 1) * period
     ds = sim.simulate(t_end=t_end, progress=True)
